@@ -1,0 +1,103 @@
+"""The linear contact law of PHYSICS.md sec. 3 (Yade FrictPhys + Cundall-Strack).
+
+Shared vocabulary: ``overlap`` > 0 in contact, ``normal`` points from body i to body j,
+forces returned are those acting on i (j receives the opposite).
+"""
+
+import math
+
+from ._jit import jit
+
+
+@jit
+def linear_stiffness(E_i, R_i, nu_i, E_j, R_j, nu_j):
+    """Yade FrictPhys stiffnesses.
+
+    kn = 2 (E_i R_i)(E_j R_j) / (E_i R_i + E_j R_j),
+    ks = 2 (E_i R_i nu_i)(E_j R_j nu_j) / (E_i R_i nu_i + E_j R_j nu_j)
+    (Ip2_FrictMat_FrictMat_FrictPhys; ``nu`` acts as the ks/kn ratio of each body).
+    """
+    a = E_i * R_i
+    b = E_j * R_j
+    kn = 2.0 * a * b / (a + b)
+    c = a * nu_i
+    d = b * nu_j
+    ks = 2.0 * c * d / (c + d) if c + d > 0.0 else 0.0
+    return kn, ks
+
+
+@jit
+def viscous_coefficient(xi, kn, m_eff):
+    """Normal dashpot c_n = 2 xi sqrt(m_eff kn) (critical-damping ratio xi)."""
+    return 2.0 * xi * math.sqrt(m_eff * kn)
+
+
+@jit
+def damping_ratio_from_restitution(e):
+    """xi = -ln e / sqrt(pi^2 + ln^2 e) for a linear spring-dashpot (e = 1 gives 0)."""
+    if e >= 1.0:
+        return 0.0
+    le = math.log(max(e, 1e-12))
+    return -le / math.sqrt(math.pi * math.pi + le * le)
+
+
+@jit
+def contact_force(fs, n0, n1, n2, dv0, dv1, dv2, spin_n, overlap, kn, ks, cn, mu, dt):
+    """Advance the Cundall-Strack shear spring ``fs`` (in place) and return the force on i.
+
+    fs      : (3,) shear force on i, stored between steps [N]; rotated with the contact frame
+    n       : contact normal, i -> j
+    dv      : velocity of i's contact point minus j's [m/s]
+    spin_n  : mean spin of the two bodies about n [rad/s] (twists the frame)
+    Steps (Law2_ScGeom_FrictPhys_CundallStrack):
+      1. rotate: drop fs's normal part, keep its length (frame tilt), turn it by spin_n dt
+         about n (frame twist);
+      2. fs <- fs - ks dus, dus = dv_t dt;
+      3. f_n = kn overlap + cn v_approach, Coulomb cap |fs| <= mu max(f_n, 0).
+    Returns (f0, f1, f2, f_n, sliding).
+    """
+    # 1. frame rotation
+    fs0, fs1, fs2 = fs[0], fs[1], fs[2]
+    old = math.sqrt(fs0 * fs0 + fs1 * fs1 + fs2 * fs2)
+    if old > 0.0:
+        p = fs0 * n0 + fs1 * n1 + fs2 * n2
+        fs0 -= p * n0
+        fs1 -= p * n1
+        fs2 -= p * n2
+        new = math.sqrt(fs0 * fs0 + fs1 * fs1 + fs2 * fs2)
+        if new > 0.0:
+            s = old / new
+            fs0 *= s
+            fs1 *= s
+            fs2 *= s
+        a = spin_n * dt
+        if a != 0.0:
+            c = math.cos(a)
+            sn = math.sin(a)
+            # fs is perpendicular to n: R fs = fs cos a + (n x fs) sin a
+            x0 = n1 * fs2 - n2 * fs1
+            x1 = n2 * fs0 - n0 * fs2
+            x2 = n0 * fs1 - n1 * fs0
+            fs0 = fs0 * c + x0 * sn
+            fs1 = fs1 * c + x1 * sn
+            fs2 = fs2 * c + x2 * sn
+    # 2. increment from the tangential relative velocity
+    v_rel_n = dv0 * n0 + dv1 * n1 + dv2 * n2
+    fs0 -= ks * (dv0 - v_rel_n * n0) * dt
+    fs1 -= ks * (dv1 - v_rel_n * n1) * dt
+    fs2 -= ks * (dv2 - v_rel_n * n2) * dt
+    # 3. normal force and Coulomb cap; v_rel_n > 0 means approach
+    f_n = kn * overlap + cn * v_rel_n
+    cap = mu * max(f_n, 0.0)
+    mag = math.sqrt(fs0 * fs0 + fs1 * fs1 + fs2 * fs2)
+    sliding = False
+    if mag > cap:
+        sliding = True
+        s = cap / mag if mag > 0.0 else 0.0
+        fs0 *= s
+        fs1 *= s
+        fs2 *= s
+    fs[0] = fs0
+    fs[1] = fs1
+    fs[2] = fs2
+    return fs0 - f_n * n0, fs1 - f_n * n1, fs2 - f_n * n2, f_n, sliding

@@ -1,0 +1,48 @@
+"""Unit quaternions (w, x, y, z) rotating body-frame vectors into the world frame."""
+
+import math
+
+from ._jit import jit
+
+
+@jit
+def rotate(q, v0, v1, v2):
+    """World components of body vector v under q: v' = q v q*."""
+    w, x, y, z = q[0], q[1], q[2], q[3]
+    # t = 2 (q_vec x v); v' = v + w t + q_vec x t
+    t0 = 2.0 * (y * v2 - z * v1)
+    t1 = 2.0 * (z * v0 - x * v2)
+    t2 = 2.0 * (x * v1 - y * v0)
+    return (
+        v0 + w * t0 + (y * t2 - z * t1),
+        v1 + w * t1 + (z * t0 - x * t2),
+        v2 + w * t2 + (x * t1 - y * t0),
+    )
+
+
+@jit
+def rotate_inverse(q, v0, v1, v2):
+    """Body components of world vector v: q* v q."""
+    w, x, y, z = q[0], -q[1], -q[2], -q[3]
+    t0 = 2.0 * (y * v2 - z * v1)
+    t1 = 2.0 * (z * v0 - x * v2)
+    t2 = 2.0 * (x * v1 - y * v0)
+    return (
+        v0 + w * t0 + (y * t2 - z * t1),
+        v1 + w * t1 + (z * t0 - x * t2),
+        v2 + w * t2 + (x * t1 - y * t0),
+    )
+
+
+@jit
+def turn_about_body_axis(q, axis, angle):
+    """q <- q * (cos(a/2), sin(a/2) e_axis): rotate the body about its own axis, in place."""
+    c = math.cos(0.5 * angle)
+    s = math.sin(0.5 * angle)
+    w, x, y, z = q[0], q[1], q[2], q[3]
+    if axis == 0:
+        q[0], q[1], q[2], q[3] = w * c - x * s, x * c + w * s, y * c + z * s, z * c - y * s
+    elif axis == 1:
+        q[0], q[1], q[2], q[3] = w * c - y * s, x * c - z * s, y * c + w * s, z * c + x * s
+    else:
+        q[0], q[1], q[2], q[3] = w * c - z * s, x * c + y * s, y * c - x * s, z * c + w * s

@@ -1,0 +1,108 @@
+"""Struct-of-arrays containers handed to the kernels (numba accepts namedtuples of arrays).
+
+Every body is a rigid body: a clump of 1..k spheres, or a body with no spheres at all
+(a sleeper node, moved only by external kernels through ``fext``/``text``). Spheres of a
+body are contiguous: body b owns spheres ``first_sphere[b]:first_sphere[b+1]``.
+"""
+
+from collections import namedtuple
+
+import numpy as np
+
+Bodies = namedtuple(
+    "Bodies",
+    [
+        "pos",  # (nb, 3) [m] centre of mass
+        "vel",  # (nb, 3) [m/s] at the half step (leapfrog)
+        "quat",  # (nb, 4) [-] orientation (w, x, y, z), body -> world
+        "angmom",  # (nb, 3) [kg m2/s] angular momentum in the body (principal) frame
+        "omega",  # (nb, 3) [rad/s] angular velocity, world frame (derived from angmom)
+        "mass",  # (nb,) [kg]
+        "inertia",  # (nb, 3) [kg m2] principal moments
+        "blocked",  # (nb,) int64 bit mask: 1, 2, 4 = x, y, z translation; 8 = all rotations
+        "fext",  # (nb, 3) [N] external force added by other kernels each step
+        "text",  # (nb, 3) [N m] external torque (world frame)
+        "kext",  # (nb, 2) [N/m, N m] extra stiffness (links, sleeper contacts) for the time step
+        "first_sphere",  # (nb + 1,) int64 CSR into the sphere arrays
+    ],
+)
+
+Spheres = namedtuple(
+    "Spheres",
+    [
+        "body",  # (ns,) int64 owning body
+        "offset",  # (ns, 3) [m] centre in the body frame
+        "radius",  # (ns,) [m]
+        "mat",  # (ns,) int64 row of the material table
+        "pos",  # (ns, 3) [m] world centre (slaved to the body pose)
+        "force",  # (ns, 3) [N] total contact force this step
+        "torque",  # (ns, 3) [N m] contact torque about the owning body's centre
+        "ref_pos",  # (ns, 3) [m] centre at the last neighbour rebuild
+    ],
+)
+
+Walls = namedtuple(
+    "Walls",
+    [
+        "p0",  # (nw, 3) [m] reference point at time par[:, 7]
+        "pos",  # (nw, 3) [m] current point on the plane
+        "vel",  # (nw, 3) [m/s] current velocity
+        "normal",  # (nw, 3) unit, pointing into the region where spheres live
+        "u",  # (nw, 3) unit in-plane axis; the other is normal x u
+        "half",  # (nw, 2) [m] half extents along u and normal x u
+        "mode",  # (nw,) int64: 0 fixed, 1 constant velocity, 2 sinusoid
+        "par",  # (nw, 8): velocity (3) | amplitude vector (3) [m] | frequency [Hz] | t0 [s]
+        "mat",  # (nw,) int64 material row
+        "active",  # (nw,) int64 0/1
+        "hist",  # (ns, nw, 3) [N] shear spring of each sphere-wall contact
+        "sphere_force",  # (ns, nw, 3) [N] force of wall w on sphere s this step
+        "force",  # (nw, 3) [N] total force of the spheres on each wall
+    ],
+)
+
+Pairs = namedtuple(
+    "Pairs",
+    [
+        "start",  # (ns + 1,) int64 CSR of the half Verlet list: row i holds j > i
+        "j",  # (cap,) int64 partner sphere
+        "fs",  # (cap, 3) [N] shear spring on i (contact history)
+        "force",  # (cap, 3) [N] total contact force on i this step (j gets minus)
+        "point",  # (cap, 3) [m] contact point
+        "overlap",  # (cap,) [m] > 0 in contact
+        "tstart",  # (ns + 1,) int64 CSR of the transpose: pairs where sphere is j
+        "tpair",  # (cap,) int64 pair index for the transpose rows
+    ],
+)
+
+# Flat parameter record (DESIGN.md: a float64 array indexed by these names)
+P_DT = 0  # [s] time step
+P_DAMPING = 1  # [-] local (Cundall) damping lambda
+P_XI = 2  # [-] viscous normal damping ratio (0 = none)
+P_GX, P_GY, P_GZ = 3, 4, 5  # [m/s2] gravity
+P_SKIN = 6  # [m] Verlet skin
+P_MAX_OVERLAP = 7  # [-] largest overlap / radius before the run is stopped
+P_V_LIMIT = 8  # [m/s] largest body speed before the run is stopped
+N_PARAMS = 9
+
+# Material table columns
+M_E, M_NU, M_MU, M_RHO = 0, 1, 2, 3
+
+# advance() status codes
+OK = 0
+REBUILD = 1
+NONFINITE = 2
+OVERLAP = 3
+SPEED = 4
+
+
+def empty_pairs(ns: int, cap: int) -> Pairs:
+    return Pairs(
+        start=np.zeros(ns + 1, np.int64),
+        j=np.zeros(cap, np.int64),
+        fs=np.zeros((cap, 3)),
+        force=np.zeros((cap, 3)),
+        point=np.zeros((cap, 3)),
+        overlap=np.zeros(cap),
+        tstart=np.zeros(ns + 1, np.int64),
+        tpair=np.zeros(cap, np.int64),
+    )

@@ -1,0 +1,1 @@
+"""Builders, the engine that runs step chunks, and the box-test protocols."""

@@ -1,0 +1,206 @@
+"""The engine: runs step chunks of the kernels, rebuilds the neighbour list, picks dt.
+
+Orchestration only: every loop over particles or contacts lives in a numba kernel.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..dem import diagnostics, neighbours, timestep
+from ..dem.advance import advance_ballast
+from ..dem.integrate import place_spheres, update_omega
+from ..dem.state import (
+    M_E,
+    M_NU,
+    N_PARAMS,
+    NONFINITE,
+    OVERLAP,
+    P_DAMPING,
+    P_DT,
+    P_GX,
+    P_GY,
+    P_GZ,
+    P_MAX_OVERLAP,
+    P_SKIN,
+    P_V_LIMIT,
+    P_XI,
+    REBUILD,
+    SPEED,
+    Bodies,
+    Pairs,
+    Spheres,
+    Walls,
+    empty_pairs,
+)
+
+
+class InstabilityError(RuntimeError):
+    """The run became unstable; the message says where, when and what to change."""
+
+
+@dataclass
+class Scene:
+    """Everything that evolves, plus the fixed tables; exactly what a checkpoint holds."""
+
+    bodies: Bodies
+    spheres: Spheres
+    walls: Walls
+    pairs: Pairs
+    mats: np.ndarray  # (nm, 4) E [Pa], nu [-], mu [-], rho [kg/m3]
+    params: np.ndarray  # (N_PARAMS,) see dem.state.P_*
+    clock: np.ndarray = field(default_factory=lambda: np.zeros(1))  # [s]
+    step: np.ndarray = field(default_factory=lambda: np.zeros(1, np.int64))
+    # time-step bookkeeping: safety factor, fixed dt (0 = automatic), critical dt, limiting body
+    dt_info: np.ndarray = field(default_factory=lambda: np.array([0.7, 0.0, np.inf, -1.0]))
+    rebuilds: np.ndarray = field(default_factory=lambda: np.zeros(1, np.int64))
+
+    @property
+    def time(self) -> float:
+        return float(self.clock[0])
+
+
+def make_params(damping=0.2, xi=0.0, gravity=(0.0, 0.0, -9.81), skin=0.002, max_overlap=0.3, v_limit=50.0):
+    p = np.zeros(N_PARAMS)
+    p[P_DAMPING] = damping
+    p[P_XI] = xi
+    p[P_GX], p[P_GY], p[P_GZ] = gravity
+    p[P_SKIN] = skin
+    p[P_MAX_OVERLAP] = max_overlap
+    p[P_V_LIMIT] = v_limit
+    return p
+
+
+def new_scene(bodies, spheres, walls, mats, params, safety=0.7, dt_fixed=0.0) -> Scene:
+    ns = spheres.radius.shape[0]
+    scene = Scene(bodies, spheres, walls, empty_pairs(ns, max(16, 8 * ns)), np.asarray(mats, float), params)
+    scene.dt_info[0] = safety
+    scene.dt_info[1] = dt_fixed
+    place_spheres(bodies, spheres)
+    update_omega(bodies)
+    return scene
+
+
+def rebuild(scene: Scene) -> None:
+    """New Verlet list (growing capacity first if needed), history carried, dt refreshed."""
+    sp = scene.spheres
+    ns = sp.radius.shape[0]
+    skin = scene.params[P_SKIN]
+    if ns > 0:
+        cell = 2.0 * float(sp.radius.max()) + skin
+        lo, dims, cstart, items, cell = neighbours.build_grid(sp.pos, cell, max(64, 8 * ns))
+        counts = np.zeros(ns, np.int64)
+        neighbours.count_pairs(sp.pos, sp.radius, sp.body, skin, lo, dims, cell, cstart, items, counts)
+        start = np.zeros(ns + 1, np.int64)
+        np.cumsum(counts, out=start[1:])
+        old = scene.pairs
+        total = int(start[-1])
+        cap = old.j.shape[0]
+        new = empty_pairs(ns, int(total * 1.5) + 16 if total > cap else cap)
+        new.start[:] = start
+        neighbours.fill_pairs(sp.pos, sp.radius, sp.body, skin, lo, dims, cell, cstart, items, start, new.j)
+        neighbours.carry_history(old.start, old.j, old.fs, new.start, new.j, new.fs)
+        neighbours.build_transpose(new.start, new.j, new.tstart, new.tpair)
+        scene.pairs = new
+        sp.ref_pos[:] = sp.pos
+    scene.rebuilds[0] += 1
+    refresh_dt(scene)
+
+
+def refresh_dt(scene: Scene) -> None:
+    """dt = safety sqrt(2) min sqrt(m/K) over bodies (dem.timestep), unless dt is fixed."""
+    mats = scene.mats
+    K = timestep.body_stiffness(
+        scene.bodies, scene.spheres, scene.pairs, scene.walls, mats, float(mats[:, M_E].max()), float(mats[:, M_NU].max())
+    )
+    t_crit, limiting = timestep.critical_step(scene.bodies.mass, scene.bodies.inertia, K)
+    scene.dt_info[2] = math.sqrt(2.0) * t_crit
+    scene.dt_info[3] = limiting
+    fixed = scene.dt_info[1]
+    scene.params[P_DT] = fixed if fixed > 0.0 else scene.dt_info[0] * scene.dt_info[2]
+    if not math.isfinite(scene.params[P_DT]) or scene.params[P_DT] <= 0.0:
+        raise InstabilityError(
+            f"time step: no finite stable step (critical {scene.dt_info[2]:.3g} s); give a fixed dt"
+        )
+
+
+def _instability_message(scene: Scene, status: int, worst: float) -> str:
+    where = f"at step {int(scene.step[0])}, t = {scene.time:.6g} s, dt = {scene.params[P_DT]:.3g} s"
+    crit = scene.dt_info[2]
+    hint = f"(stable limit {crit:.3g} s"
+    hint += f", safety {scene.dt_info[0]:.2g})" if scene.dt_info[1] <= 0 else f"; fixed dt = {scene.dt_info[1]:.3g} s)"
+    if status == NONFINITE:
+        what = "non-finite position or velocity"
+    elif status == OVERLAP:
+        what = f"overlap {worst:.3g} x radius exceeds max_overlap {scene.params[P_MAX_OVERLAP]:.3g}"
+    elif status == SPEED:
+        what = f"a body moves faster than v_limit {scene.params[P_V_LIMIT]:.3g} m/s (kinetic energy blow-up)"
+    else:
+        what = f"status {status}"
+    return f"unstable run {where}: {what} {hint}; lower the time-step safety factor or the stiffness"
+
+
+def run(scene: Scene, duration: float | None = None, steps: int | None = None, chunk: int = 2000, on_chunk=None):
+    """Advance by ``duration`` [s] or ``steps``; ``on_chunk(scene)`` runs between chunks and
+    may return True to stop early (rare decisions: reverse a plate, stop when settled).
+    Returns the number of steps done.
+    """
+    if scene.rebuilds[0] == 0:
+        rebuild(scene)
+    t_end = scene.time + duration if duration is not None else np.inf
+    left = steps if steps is not None else np.iinfo(np.int64).max
+    done = 0
+    while left > 0 and scene.time < t_end - 0.5 * scene.params[P_DT]:
+        status, n, worst = advance_ballast(
+            scene.bodies, scene.spheres, scene.pairs, scene.walls, scene.mats, scene.params,
+            scene.clock, scene.step, min(chunk, left), t_end,
+        )  # fmt: skip
+        done += n
+        left -= n
+        if status == REBUILD:
+            rebuild(scene)
+        elif status != 0:
+            raise InstabilityError(_instability_message(scene, status, worst))
+        if on_chunk is not None and status != REBUILD and on_chunk(scene):
+            break
+    return done
+
+
+@dataclass(frozen=True)
+class Diagnostics:
+    time: float
+    step: int
+    kinetic: float  # [J] translational + rotational
+    kinetic_rot: float
+    elastic: float  # [J] stored in contact springs
+    potential: float  # [J] m g . x, gravity potential relative to the origin
+    contacts_sphere: int
+    contacts_wall: int
+    dt: float
+    max_speed: float
+
+    def asdict(self) -> dict:
+        return dict(self.__dict__)
+
+
+def diagnose(scene: Scene) -> Diagnostics:
+    b = scene.bodies
+    et, er = diagnostics.kinetic_energy(b)
+    ep, cp = diagnostics.pair_energy_and_count(scene.spheres, scene.pairs, scene.mats)
+    ew, cw = diagnostics.wall_energy_and_count(scene.spheres, scene.walls, scene.mats)
+    g = scene.params[[P_GX, P_GY, P_GZ]]
+    pot = -float(b.mass @ (b.pos @ g)) if b.mass.size else 0.0
+    vmax = float(np.sqrt((b.vel**2).sum(axis=1)).max()) if b.mass.size else 0.0
+    return Diagnostics(
+        scene.time, int(scene.step[0]), et + er, er, ep + ew, pot, int(cp), int(cw), float(scene.params[P_DT]), vmax
+    )
+
+
+def set_damping(scene: Scene, damping: float | None = None, xi: float | None = None) -> None:
+    if damping is not None:
+        scene.params[P_DAMPING] = damping
+    if xi is not None:
+        scene.params[P_XI] = xi
