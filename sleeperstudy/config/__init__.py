@@ -1,0 +1,1 @@
+"""pydantic models at the edge: run configuration, presets, study files."""

@@ -1,0 +1,206 @@
+"""The resolved configuration of one run (pydantic, ``extra="forbid"``, SI units).
+
+Every physical field is bounded and carries its unit in the description. Bad input is
+reported by :func:`format_validation_error` as one line per problem naming the field, the
+value and what is allowed.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+
+class Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", validate_assignment=True)
+
+
+class Material(Strict):
+    E: float = Field(gt=0, le=1e13, description="Young's modulus [Pa] (contact stiffness kn ~ E R)")
+    nu: float = Field(ge=0, le=1.0, description="Poisson ratio [-]; acts as ks/kn ratio (Yade FrictMat)")
+    mu: float = Field(ge=0, le=10.0, description="Coulomb friction coefficient [-]")
+    rho: float = Field(gt=0, le=1e5, description="density [kg/m3]")
+
+
+def _kieselkalk() -> Material:
+    return Material(E=30e9, nu=0.2, mu=0.45, rho=2660.0)
+
+
+def _steel() -> Material:
+    return Material(E=200e9, nu=0.28, mu=0.2, rho=7834.0)
+
+
+class Box(Strict):
+    length: float = Field(3.5, gt=0, le=100, description="inner length along x [m]")
+    width: float = Field(1.0, gt=0, le=100, description="inner width along y [m]")
+    wall_height: float = Field(2.2, gt=0, le=100, description="height of the side walls [m]")
+    material: Material = Field(default_factory=_steel)
+
+
+class Clump(Strict):
+    radii: tuple[float, float, float] = Field(
+        (0.0196875, 0.0163125, 0.0140625), description="member sphere radii before scaling [m] (thesis table 2)"
+    )
+    scale: float = Field(1.0, gt=0, le=20, description="factor on every clump length [-]")
+
+    @model_validator(mode="after")
+    def _positive(self):
+        if min(self.radii) <= 0:
+            raise ValueError(f"clump.radii must all be > 0, got {self.radii}")
+        return self
+
+
+class Numerics(Strict):
+    damping: float = Field(0.2, ge=0, lt=1, description="local (Cundall) damping lambda [-]")
+    restitution: float = Field(1.0, gt=0, le=1, description="normal restitution for viscous damping (1 = none) [-]")
+    dt_safety: float = Field(0.7, gt=0, le=1.5, description="time step = safety * critical step [-]")
+    dt_fixed: float = Field(0.0, ge=0, le=1.0, description="fixed time step [s] (0 = automatic)")
+    skin: float = Field(0.1, gt=0, le=2, description="Verlet skin as a fraction of the smallest radius [-]")
+    max_overlap: float = Field(0.3, gt=0, le=1, description="stop when overlap / radius exceeds this [-]")
+    v_limit: float = Field(50.0, gt=0, le=1e4, description="stop when a body moves faster [m/s]")
+    chunk_steps: int = Field(2000, ge=1, le=10**7, description="steps per kernel call between controller checks")
+    threads: int | None = Field(None, ge=1, le=1024, description="numba threads (None: NUMBA_NUM_THREADS)")
+
+
+class Rainfall(Strict):
+    height: float = Field(2.0, gt=0, le=50, description="height of the rainfall cuboid above the floor [m]")
+    target_height: float = Field(0.3, gt=0, le=10, description="bed height after trimming [m]")
+    solid_fraction: float = Field(0.55, gt=0.1, lt=0.75, description="expected clump volume / bed volume [-]")
+    overfill: float = Field(1.12, ge=1.0, le=3, description="clumps rained / clumps that fill the target bed [-]")
+    E: float = Field(0.3e9, gt=0, le=1e12, description="Young's modulus during rainfall [Pa]")
+    mu: float = Field(0.01, ge=0, le=10, description="friction during rainfall [-]")
+    settle_ke_per_clump: float = Field(1e-5, gt=0, description="settled when kinetic energy per clump is below [J]")
+    settle_max_time: float = Field(6.0, gt=0, description="longest settling time before giving up [s]")
+    vib_amplitude: float = Field(0.004, ge=0, le=0.1, description="floor vibration amplitude [m]")
+    vib_frequency: float = Field(40.0, gt=0, le=1e4, description="floor vibration frequency [Hz]")
+    vib_bursts: int = Field(2, ge=0, le=100, description="number of vibration bursts [-]")
+    vib_burst_time: float = Field(0.25, gt=0, le=100, description="length of one burst [s] (thesis: not given)")
+    vib_relax: float = Field(0.25, ge=0, le=100, description="relaxation after each burst [s]")
+
+
+class Compaction(Strict):
+    plate_speed: float = Field(0.025, gt=0, le=10, description="plate speed [m/s]")
+    plate_stress: float = Field(333e3, gt=0, le=1e9, description="plate stress that reverses the plate [Pa]")
+    cycles: int = Field(3, ge=0, le=100, description="down-up cycles per compaction round [-]")
+    rounds: int = Field(2, ge=1, le=10, description="compaction rounds, trimming after each but the last [-]")
+    relax_material: float = Field(0.1, ge=0, le=100, description="relaxation after the material update [s]")
+    relax_before_trim: float = Field(0.1, ge=0, le=100, description="relaxation before trimming [s]")
+    trim_height: float = Field(0.3, gt=0, le=10, description="clumps with centre above this are removed [m]")
+    relax_final: float = Field(0.25, ge=0, le=100, description="final relaxation [s]")
+    plate_gap: float = Field(0.005, ge=0, le=1, description="plate start height above the highest sphere [m]")
+
+
+class Sleeper(Strict):
+    length: float = Field(2.6, gt=0, le=20, description="sleeper length [m]")
+    width: float = Field(0.26, gt=0, le=5, description="sleeper width [m]")
+    height: float = Field(0.16, gt=0, le=5, description="sleeper height [m]")
+    stations: int = Field(31, ge=2, le=1001, description="nodes per long edge [-]")
+    node_radius: float = Field(0.006, gt=0, le=0.5, description="node / connection radius [m]")
+    internal: Material = Field(default_factory=lambda: Material(E=424e9, nu=0.167, mu=0.7, rho=10245.0))
+    external: Material = Field(default_factory=lambda: Material(E=51.409e9, nu=0.167, mu=0.7, rho=10245.0))
+    contact_radius: Literal["virtual_sphere", "wall_like"] = "virtual_sphere"
+
+
+class Placement(Strict):
+    gap: float = Field(0.005, ge=0, le=1, description="sleeper bottom above the highest ballast sphere [m]")
+    drop_time: float = Field(0.3, gt=0, le=100, description="free drop and relaxation [s]")
+    ramp_time: float = Field(0.2, gt=0, le=100, description="ramp of each railhead force to F_min [s]")
+    hold_time: float = Field(0.25, ge=0, le=100, description="hold at F_min [s]")
+    railhead_offset: float = Field(0.55, gt=0, le=10, description="railhead distance from each end face [m]")
+
+
+class Loading(Strict):
+    fmax: float = Field(40e3, gt=0, le=1e7, description="peak force per railhead [N]")
+    fmin: float = Field(5e3, ge=0, le=1e7, description="minimum force per railhead [N]")
+    frequency: float = Field(3.0, gt=0, le=1e3, description="load frequency [Hz]")
+    cycles: int = Field(10, ge=1, le=10**5, description="load cycles [-]")
+    left_factor: float = Field(1.0, ge=0, le=10, description="left railhead signal factor [-]")
+    right_factor: float = Field(1.0, ge=0, le=10, description="right railhead signal factor [-]")
+    pressure_bins: int = Field(10, ge=1, le=1000, description="bins along the sleeper for the pressure [-]")
+
+    @model_validator(mode="after")
+    def _order(self):
+        if self.fmin > self.fmax:
+            raise ValueError(f"loading.fmin ({self.fmin} N) must not exceed loading.fmax ({self.fmax} N)")
+        return self
+
+
+class RunConfig(Strict):
+    """Everything one box-test run needs; the hash of its canonical JSON names the run."""
+
+    preset: str = Field("thesis", description="preset the values started from (informative)")
+    seed: int = Field(1, ge=0, le=2**63 - 1, description="bed seed [-]")
+    gravity: float = Field(9.81, ge=0, le=1e3, description="gravity magnitude, along -z [m/s2]")
+    box: Box = Field(default_factory=Box)
+    ballast: Material = Field(default_factory=_kieselkalk)
+    clump: Clump = Field(default_factory=Clump)
+    numerics: Numerics = Field(default_factory=Numerics)
+    rainfall: Rainfall = Field(default_factory=Rainfall)
+    compaction: Compaction = Field(default_factory=Compaction)
+    sleeper: Sleeper = Field(default_factory=Sleeper)
+    placement: Placement = Field(default_factory=Placement)
+    loading: Loading = Field(default_factory=Loading)
+
+    @model_validator(mode="after")
+    def _consistent(self):
+        r_max = max(self.clump.radii) * self.clump.scale
+        major = 2 * (self.clump.radii[0] + self.clump.radii[1]) * self.clump.scale
+        if major >= min(self.box.length, self.box.width):
+            raise ValueError(
+                f"clump.scale: stones of major axis {major:.3g} m do not fit the box "
+                f"({self.box.length} x {self.box.width} m)"
+            )
+        if self.rainfall.target_height >= self.rainfall.height:
+            raise ValueError(
+                f"rainfall.target_height ({self.rainfall.target_height} m) must be below "
+                f"rainfall.height ({self.rainfall.height} m)"
+            )
+        if self.rainfall.height + 2 * r_max > self.box.wall_height + 1e-12:
+            raise ValueError(
+                f"rainfall.height ({self.rainfall.height} m) plus a stone must fit under "
+                f"box.wall_height ({self.box.wall_height} m)"
+            )
+        if self.sleeper.length >= self.box.length:
+            raise ValueError(f"sleeper.length ({self.sleeper.length} m) must be shorter than box.length")
+        return self
+
+
+def preset(name: str) -> RunConfig:
+    """``thesis`` (PHYSICS.md as written) or ``small`` (fast: coarse stones, soft, short)."""
+    if name == "thesis":
+        return RunConfig(preset="thesis")
+    if name == "small":
+        # Coarse stones (scale 1.6: ~1/4 of the thesis count in a 0.6 m wide box), ballast
+        # 10x softer (3 GPa) so dt is ~3x larger, a 0.8 m rainfall and shorter windows.
+        return RunConfig(
+            preset="small",
+            box=Box(length=3.5, width=0.6, wall_height=1.0),
+            ballast=Material(E=3e9, nu=0.2, mu=0.45, rho=2660.0),
+            clump=Clump(scale=1.6),
+            rainfall=Rainfall(
+                height=0.8, E=0.3e9, settle_max_time=2.0, vib_burst_time=0.1, vib_relax=0.1, settle_ke_per_clump=1e-4
+            ),
+            compaction=Compaction(
+                plate_speed=0.1, cycles=1, relax_material=0.05, relax_before_trim=0.05, relax_final=0.05
+            ),
+            sleeper=Sleeper(external=Material(E=5.1409e9, nu=0.167, mu=0.7, rho=10245.0)),
+            placement=Placement(drop_time=0.15, ramp_time=0.1, hold_time=0.1),
+            loading=Loading(cycles=3),
+        )
+    raise ValueError(f"preset: unknown preset {name!r}; allowed: thesis, small")
+
+
+PRESETS = ("thesis", "small")
+
+
+def format_validation_error(err: ValidationError, prefix: str = "") -> str:
+    """One line per problem: ``field: value -- message``."""
+    lines = []
+    for e in err.errors():
+        loc = ".".join(str(p) for p in e["loc"]) or "(root)"
+        msg = e["msg"].removeprefix("Value error, ")
+        val = e.get("input")
+        shown = repr(val) if not isinstance(val, dict) else "{...}"
+        lines.append(f"{prefix}{loc}: {shown} -- {msg}")
+    return "\n".join(lines)
