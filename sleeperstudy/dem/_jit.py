@@ -23,6 +23,46 @@ def pjit(fn):
     return numba.njit(parallel=True, **_FLAGS)(fn)
 
 
+def dual(fn):
+    """(parallel, serial) compilations of one kernel. Small systems run the serial one:
+    a parallel region per stage and step costs more than it saves below a few thousand
+    items, and far more when the cores are shared with other processes."""
+    return pjit(fn), jit(fn)
+
+
+# below this many items a kernel called from Python runs its serial twin
+AUTO_MIN_ITEMS = 4000
+
+
+def _items(args) -> int:
+    for a in args:
+        if hasattr(a, "_fields"):
+            a = getattr(a, a._fields[0])
+        if hasattr(a, "shape") and len(a.shape) > 0:
+            return a.shape[0]
+    return 0
+
+
+class _Auto:
+    """A kernel called from Python that runs parallel only when it pays (see ``dual``)."""
+
+    def __init__(self, fn):
+        self.parallel, self.serial = dual(fn)
+        self.__doc__ = fn.__doc__
+        self.__name__ = fn.__name__
+        self.py_func = fn
+
+    def __call__(self, *args):
+        if numba.get_num_threads() > 1 and _items(args) >= AUTO_MIN_ITEMS:
+            return self.parallel(*args)
+        return self.serial(*args)
+
+
+def auto(fn):
+    """Decorator for parallel kernels called from Python (not from other kernels)."""
+    return _Auto(fn)
+
+
 def set_threads(n: int | None) -> int:
     """Set the numba thread count (``None`` keeps NUMBA_NUM_THREADS); returns it."""
     if n is not None:

@@ -5,9 +5,9 @@ clumps, walls). Other loops (sleeper only, coupled) reuse the same stage kernels
 """
 
 from ._jit import jit
-from .integrate import integrate_bodies
-from .pair_forces import pair_forces
-from .sphere_forces import sphere_forces
+from .integrate import integrate_bodies, integrate_bodies_serial
+from .pair_forces import pair_forces, pair_forces_serial
+from .sphere_forces import sphere_forces, sphere_forces_serial
 from .state import NONFINITE, OK, OVERLAP, P_DT, P_MAX_OVERLAP, P_SKIN, P_V_LIMIT, REBUILD, SPEED
 from .walls import move_walls, sum_wall_forces
 
@@ -28,10 +28,11 @@ def check_step(worst_overlap, disp2, speed, bad, params):
 
 
 @jit
-def advance_ballast(bodies, spheres, pairs, walls, mats, params, clock, step, max_steps, t_end):
+def advance_ballast(bodies, spheres, pairs, walls, mats, params, clock, step, max_steps, t_end, parallel):
     """Up to ``max_steps`` steps or until t_end; returns (status, steps done, worst overlap).
 
     clock: (1,) [s] time, step: (1,) int64 step counter, both advanced in place.
+    parallel: run the parallel stage kernels (else their serial twins; same results).
     """
     dt = params[P_DT]
     n = 0
@@ -39,9 +40,14 @@ def advance_ballast(bodies, spheres, pairs, walls, mats, params, clock, step, ma
     worst = 0.0
     while n < max_steps and clock[0] < t_end - 0.5 * dt:
         move_walls(walls, clock[0])
-        ov = pair_forces(bodies, spheres, pairs, mats, params)
-        ov = max(ov, sphere_forces(bodies, spheres, pairs, walls, mats, params))
-        disp2, speed, bad = integrate_bodies(bodies, spheres, params)
+        if parallel:
+            ov = pair_forces(bodies, spheres, pairs, mats, params)
+            ov = max(ov, sphere_forces(bodies, spheres, pairs, walls, mats, params))
+            disp2, speed, bad = integrate_bodies(bodies, spheres, params)
+        else:
+            ov = pair_forces_serial(bodies, spheres, pairs, mats, params)
+            ov = max(ov, sphere_forces_serial(bodies, spheres, pairs, walls, mats, params))
+            disp2, speed, bad = integrate_bodies_serial(bodies, spheres, params)
         clock[0] += dt
         step[0] += 1
         n += 1

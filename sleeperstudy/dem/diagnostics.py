@@ -2,12 +2,12 @@
 
 import numpy as np
 
-from ._jit import pjit, prange
+from ._jit import auto, prange
 from .contact_law import linear_stiffness
 from .state import M_E, M_NU
 
 
-@pjit
+@auto
 def kinetic_energy(bodies):
     """(translational, rotational) kinetic energy [J]; rotational = 1/2 sum L_k^2 / I_k."""
     et = 0.0
@@ -21,7 +21,7 @@ def kinetic_energy(bodies):
     return et, er
 
 
-@pjit
+@auto
 def pair_energy_and_count(spheres, pairs, mats):
     """(elastic energy 1/2 f_n^2/kn + 1/2 |f_s|^2/ks [J], contacts) over sphere pairs."""
     ns = spheres.radius.shape[0]
@@ -45,7 +45,7 @@ def pair_energy_and_count(spheres, pairs, mats):
     return energy, count
 
 
-@pjit
+@auto
 def wall_energy_and_count(spheres, walls, mats):
     """(elastic energy [J], contacts) over sphere-wall contacts."""
     ns = spheres.radius.shape[0]

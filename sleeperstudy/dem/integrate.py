@@ -9,7 +9,7 @@ energy; spheres and sleeper nodes (isotropic inertia) reduce to plain spin.
 
 import math
 
-from ._jit import jit, pjit, prange
+from ._jit import auto, dual, jit, prange
 from .quaternion import rotate, rotate_inverse, turn_about_body_axis
 from .state import P_DAMPING, P_DT, P_GX, P_GY, P_GZ
 
@@ -109,8 +109,7 @@ def _integrate_body(b, bodies, spheres, dt, lam, g0, g1, g2):
     return body_disp2, sp, 0 if finite else 1
 
 
-@pjit
-def integrate_bodies(bodies, spheres, params):
+def _integrate_bodies(bodies, spheres, params):
     """Advance every body one step; slave its spheres; return (max displacement^2 since
     the last rebuild, max speed, any non-finite).
 
@@ -132,7 +131,10 @@ def integrate_bodies(bodies, spheres, params):
     return disp2_max, speed_max, bad
 
 
-@pjit
+integrate_bodies, integrate_bodies_serial = dual(_integrate_bodies)
+
+
+@auto
 def place_spheres(bodies, spheres):
     """x_s = X_b + R(q_b) offset_s for every sphere (after building or loading a state)."""
     pos = spheres.pos
@@ -144,7 +146,7 @@ def place_spheres(bodies, spheres):
         pos[s, 2] = bodies.pos[b, 2] + o2
 
 
-@pjit
+@auto
 def update_omega(bodies):
     """omega = R (L_b / I) after building or loading a state."""
     omega = bodies.omega

@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from ._jit import jit, pjit, prange
+from ._jit import auto, jit, prange
 
 
 @jit
@@ -90,14 +90,14 @@ def _scan_row(i, pos, radius, body, skin, lo, dims, cell_size, cell_start, items
     return n
 
 
-@pjit
+@auto
 def count_pairs(pos, radius, body, skin, lo, dims, cell_size, cell_start, items, counts):
     dummy = np.empty(0, np.int64)
     for i in prange(pos.shape[0]):
         counts[i] = _scan_row(i, pos, radius, body, skin, lo, dims, cell_size, cell_start, items, dummy, -1)
 
 
-@pjit
+@auto
 def fill_pairs(pos, radius, body, skin, lo, dims, cell_size, cell_start, items, start, out_j):
     for i in prange(pos.shape[0]):
         _scan_row(i, pos, radius, body, skin, lo, dims, cell_size, cell_start, items, out_j, start[i])
@@ -126,7 +126,7 @@ def build_transpose(start, pair_j, tstart, tpair):
         fill[j] += 1
 
 
-@pjit
+@auto
 def carry_history(old_start, old_j, old_fs, new_start, new_j, new_fs):
     """Copy each surviving pair's shear spring into the new list (rows sorted by j)."""
     ns = new_start.shape[0] - 1

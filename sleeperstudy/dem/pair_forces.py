@@ -2,7 +2,7 @@
 
 import math
 
-from ._jit import jit, pjit, prange
+from ._jit import dual, jit, pjit, prange
 from .contact_law import contact_force, linear_stiffness, viscous_coefficient
 from .state import M_E, M_MU, M_NU, P_DT, P_XI
 
@@ -79,8 +79,7 @@ def _pair_row(i, bodies, spheres, pairs, mats, dt, xi):
     return row_worst
 
 
-@pjit
-def pair_forces(bodies, spheres, pairs, mats, params):
+def _pair_forces(bodies, spheres, pairs, mats, params):
     """Contact force, point and overlap of every listed pair; updates shear history.
 
     Geometry (ScGeom): normal n = (x_j - x_i)/|x_j - x_i|, overlap = R_i + R_j - d,
@@ -93,3 +92,6 @@ def pair_forces(bodies, spheres, pairs, mats, params):
     for i in prange(spheres.radius.shape[0]):
         worst = max(worst, _pair_row(i, bodies, spheres, pairs, mats, dt, xi))
     return worst
+
+
+pair_forces, pair_forces_serial = dual(_pair_forces)

@@ -3,7 +3,7 @@ the analytic walls (owner-computes per sphere, so the sum order is fixed)."""
 
 import math
 
-from ._jit import jit, pjit, prange
+from ._jit import dual, jit, pjit, prange
 from .contact_law import contact_force, linear_stiffness, viscous_coefficient
 from .state import M_E, M_MU, M_NU, P_DT, P_XI
 
@@ -118,8 +118,7 @@ def _sphere_total(s, bodies, spheres, pairs, walls, mats, dt, xi, nw):
     return s_worst
 
 
-@pjit
-def sphere_forces(bodies, spheres, pairs, walls, mats, params):
+def _sphere_forces(bodies, spheres, pairs, walls, mats, params):
     """Fill spheres.force / spheres.torque (torque about the owning body's centre).
 
     Sphere-wall geometry: d = (x - p) . n_w, overlap = R - d for |d| < R with the centre's
@@ -135,3 +134,6 @@ def sphere_forces(bodies, spheres, pairs, walls, mats, params):
     for s in prange(ns):
         worst = max(worst, _sphere_total(s, bodies, spheres, pairs, walls, mats, dt, xi, nw))
     return worst
+
+
+sphere_forces, sphere_forces_serial = dual(_sphere_forces)

@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from ._jit import jit, pjit, prange
+from ._jit import auto, jit, prange
 from .contact_law import linear_stiffness
 from .state import M_E, M_NU
 
@@ -32,7 +32,7 @@ def _owner_row(start, p):
 
 
 
-@pjit
+@auto
 def body_stiffness(bodies, spheres, pairs, walls, mats, e_max, nu_max):
     """(nb, 2) translational and rotational stiffness of each body from current contacts."""
     nb = bodies.mass.shape[0]
@@ -86,7 +86,7 @@ def body_stiffness(bodies, spheres, pairs, walls, mats, e_max, nu_max):
     return K
 
 
-@pjit
+@auto
 def critical_step(mass, inertia, K):
     """min over bodies of sqrt(m / K_t), sqrt(I_min / K_r) and the index of the limiting body."""
     nb = mass.shape[0]

@@ -1,37 +1,87 @@
-"""The small drop-into-a-box scene: clumps on a jittered lattice fall into an open box."""
+"""The small drop-into-a-box scene: the embedded default main job of the DEM core."""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
 
 import numpy as np
 
+from ..io import schema as S
+from ..io.checkpoint import save_checkpoint
+from ..io.timeseries import append_rows, write_summary
+from . import engine
 from .assemble import box_walls, clumps_from_template, make_walls
 from .clump import thesis_template
-from .engine import make_params, new_scene
+from .rainfall import rain_clumps
+
+STEEL = (200e9, 0.28, 0.2, 7834.0)
 
 
-def random_quaternions(rng: np.random.Generator, n: int) -> np.ndarray:
-    """Uniformly distributed unit quaternions (Shoemake 1992)."""
-    u1, u2, u3 = rng.random((3, n))
-    a = np.sqrt(1.0 - u1)
-    b = np.sqrt(u1)
-    return np.column_stack(
-        [a * np.sin(2 * np.pi * u2), a * np.cos(2 * np.pi * u2), b * np.sin(2 * np.pi * u3), b * np.cos(2 * np.pi * u3)]
-    )
-
-
-def drop_scene(n_clumps: int = 200, seed: int = 0, box=(0.6, 0.4, 0.6), E=30e9, mu=0.45, scale=1.0, safety=0.7):
-    """Clumps of the thesis template (times ``scale``) in a lattice above the floor of a box."""
+def drop_scene(n_clumps=200, seed=0, box=(0.6, 0.4, 0.6), E=30e9, mu=0.45, scale=1.0, safety=0.7, damping=0.2):
+    """``n_clumps`` thesis clumps (times ``scale``) rained into the lower part of an open box."""
     rng = np.random.default_rng(seed)
     tpl = thesis_template(scale=scale)
-    pitch = 2.0 * tpl.extent * 1.02
-    nx = max(1, int((box[0] - pitch) // pitch))
-    ny = max(1, int((box[1] - pitch) // pitch))
-    nz = -(-n_clumps // (nx * ny))
-    g = np.stack(np.meshgrid(np.arange(nx), np.arange(ny), np.arange(nz), indexing="ij"), -1).reshape(-1, 3)
-    g = g[np.lexsort((g[:, 0], g[:, 1], g[:, 2]))][:n_clumps]
-    centres = np.column_stack(
-        [(g[:, 0] - (nx - 1) / 2) * pitch, (g[:, 1] - (ny - 1) / 2) * pitch, (g[:, 2] + 0.5) * pitch + 0.01]
+    solid = n_clumps * float((4 / 3 * np.pi * tpl.radii**3).sum())
+    height = max(2.5 * tpl.extent, solid / (0.2 * box[0] * box[1]))
+    lo = (-box[0] / 2, -box[1] / 2, 0.0)
+    hi = (box[0] / 2, box[1] / 2, height)
+    centres, quats = rain_clumps(tpl, n_clumps, lo, hi, rng)
+    bodies, spheres = clumps_from_template(tpl, centres, quats, mat=0)
+    mats = np.array([[E, 0.2, mu, 2660.0], STEEL])
+    walls = make_walls(box_walls(box[0], box[1], max(box[2], height + 0.1), mat=1), spheres.radius.size)
+    params = engine.make_params(damping=damping, skin=0.1 * float(tpl.radii.min()))
+    return engine.new_scene(bodies, spheres, walls, mats, params, safety=safety)
+
+
+def run_demo(out: Path, clumps: int = 300, duration: float = 0.5, seed: int = 0) -> dict:
+    """Run the drop, append diagnostics every 2 ms, write a final checkpoint; return figures."""
+    out = Path(out)
+    if out.exists():
+        out.unlink()
+    scene = drop_scene(clumps, seed=seed)
+    t0 = time.time()
+    sample_every = 0.002
+    next_t = [0.0]
+
+    def record(sc):
+        if sc.time + 1e-12 >= next_t[0]:
+            d = engine.diagnose(sc)
+            append_rows(
+                out,
+                S.SERIES,
+                dict(
+                    time=d.time,
+                    kinetic_energy=d.kinetic,
+                    contacts=d.contacts_sphere + d.contacts_wall,
+                    floor_force=sc.walls.force[0, 2],
+                    dt=d.dt,
+                ),
+            )
+            next_t[0] = sc.time + sample_every
+        return False
+
+    record(scene)
+    steps = engine.run(scene, duration=duration, chunk=200, on_chunk=record)
+    wall = time.time() - t0
+    weight = float(scene.bodies.mass.sum() * 9.81)
+    save_checkpoint(
+        out.with_suffix(".checkpoint.h5"), scene, json.dumps({"demo": {"clumps": clumps, "seed": seed}}), "demo", "end"
     )
-    centres += rng.uniform(-0.005, 0.005, centres.shape) * pitch
-    bodies, spheres = clumps_from_template(tpl, centres, random_quaternions(rng, len(centres)), mat=0)
-    mats = np.array([[E, 0.2, mu, 2660.0], [200e9, 0.28, 0.2, 7834.0]])
-    walls = make_walls(box_walls(box[0], box[1], max(box[2], centres[:, 2].max() + pitch), mat=1), spheres.radius.size)
-    return new_scene(bodies, spheres, walls, mats, make_params(), safety=safety)
+    d = engine.diagnose(scene)
+    res = dict(
+        file=str(out),
+        clumps=clumps,
+        spheres=int(scene.spheres.radius.size),
+        steps=int(steps),
+        simulated_time=scene.time,
+        wall_time=wall,
+        sphere_steps_per_s=steps * scene.spheres.radius.size / wall,
+        kinetic_energy=d.kinetic,
+        contacts=d.contacts_sphere + d.contacts_wall,
+        floor_force_ratio=float(-scene.walls.force[0, 2] / weight),
+        dt=d.dt,
+    )
+    write_summary(out, res)
+    return res

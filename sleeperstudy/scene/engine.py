@@ -143,10 +143,22 @@ def _instability_message(scene: Scene, status: int, worst: float) -> str:
     return f"unstable run {where}: {what} {hint}; lower the time-step safety factor or the stiffness"
 
 
+PARALLEL_MIN_SPHERES = 4000
+
+
+def use_parallel(scene: Scene) -> bool:
+    """Parallel stage kernels only where they pay: several threads and a large system."""
+    import numba
+
+    return numba.get_num_threads() > 1 and scene.spheres.radius.size >= PARALLEL_MIN_SPHERES
+
+
 def run(scene: Scene, duration: float | None = None, steps: int | None = None, chunk: int = 2000, on_chunk=None):
     """Advance by ``duration`` [s] or ``steps``; ``on_chunk(scene)`` runs between chunks and
     may return True to stop early (rare decisions: reverse a plate, stop when settled).
-    Returns the number of steps done.
+    Chunks end at multiples of ``chunk`` in the absolute step count (and at rebuilds,
+    which depend only on the state), so a run resumed from a checkpoint sees its
+    controllers at exactly the same steps as an uninterrupted one. Returns the steps done.
     """
     if scene.rebuilds[0] == 0:
         rebuild(scene)
@@ -156,7 +168,7 @@ def run(scene: Scene, duration: float | None = None, steps: int | None = None, c
     while left > 0 and scene.time < t_end - 0.5 * scene.params[P_DT]:
         status, n, worst = advance_ballast(
             scene.bodies, scene.spheres, scene.pairs, scene.walls, scene.mats, scene.params,
-            scene.clock, scene.step, min(chunk, left), t_end,
+            scene.clock, scene.step, min(chunk - int(scene.step[0]) % chunk, left), t_end, use_parallel(scene),
         )  # fmt: skip
         done += n
         left -= n
@@ -164,7 +176,7 @@ def run(scene: Scene, duration: float | None = None, steps: int | None = None, c
             rebuild(scene)
         elif status != 0:
             raise InstabilityError(_instability_message(scene, status, worst))
-        if on_chunk is not None and status != REBUILD and on_chunk(scene):
+        if on_chunk is not None and on_chunk(scene):
             break
     return done
 

@@ -1,0 +1,98 @@
+"""The ``sleeperstudy`` command line."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from .common import clean_errors, emit
+
+app = typer.Typer(
+    add_completion=False,
+    no_args_is_help=True,
+    help="DEM box tests of an elastic sleeper on discrete ballast: beds, loading, studies, reports.",
+)
+
+ThreadsOpt = typer.Option(None, "--threads", min=1, help="numba threads (default: NUMBA_NUM_THREADS)")
+JsonOpt = typer.Option(False, "--json", help="print the figures as JSON")
+
+
+@app.command()
+def demo(
+    out: Path = typer.Option(Path("runs/demo.h5"), help="HDF5 file for the time series and final checkpoint"),
+    clumps: int = typer.Option(300, min=1, max=100000, help="number of clumps"),
+    duration: float = typer.Option(0.5, min=0.0, help="simulated time [s]"),
+    seed: int = typer.Option(0, min=0, help="random seed"),
+    threads: int | None = ThreadsOpt,
+    json_out: bool = JsonOpt,
+):
+    """Drop thesis clumps into a small box and record energy, contacts and wall forces."""
+    with clean_errors():
+        from ..dem._jit import set_threads
+        from ..scene.demo import run_demo
+
+        set_threads(threads)
+        res = run_demo(out, clumps=clumps, duration=duration, seed=seed)
+        emit(
+            res,
+            json_out,
+            f"demo: {res['clumps']} clumps, {res['steps']} steps in {res['wall_time']:.1f} s "
+            f"({res['sphere_steps_per_s']:.3g} sphere-steps/s); floor carries {res['floor_force_ratio']:.3f} x weight;"
+            f" wrote {res['file']}",
+        )
+
+
+@app.command()
+def bench(
+    clumps: int = typer.Option(9000, min=10, help="clumps in the bed (thesis: 9000)"),
+    steps: int = typer.Option(2000, min=10, help="steps timed per thread count"),
+    threads: str = typer.Option("1,2", help="comma-separated thread counts to time"),
+    bed: Path | None = typer.Option(None, help="use this bed checkpoint instead of building one"),
+    cache: Path = typer.Option(Path("runs/bench_bed.h5"), help="where the built bed is kept between runs"),
+    skip_compile: bool = typer.Option(False, help="skip the compile-time measurement (two subprocesses)"),
+    json_out: bool = JsonOpt,
+):
+    """Sphere-steps per second of a dense settled bed (thesis clumps, E 30 GPa, mu 0.45)."""
+    with clean_errors():
+        from ..scene.bench import run_bench
+
+        counts = [int(t) for t in threads.split(",") if t.strip()]
+        res = run_bench(clumps=clumps, steps=steps, thread_counts=counts, bed=bed, cache=cache, compile_time=not skip_compile)
+        lines = [f"bench: {res['spheres']} spheres, {res['contacts']} contacts, dt {res['dt']:.3g} s"]
+        for r in res["runs"]:
+            lines.append(
+                f"  {r['threads']} thread(s): {r['sphere_steps_per_s']:.3g} sphere-steps/s, "
+                f"{r['us_per_step']:.0f} us/step, {r['steps_per_rebuild']:.1f} steps/rebuild"
+            )
+        if "speedup" in res:
+            lines.append(f"  speed-up: {res['speedup']:.2f}x")
+        if "compile_first_s" in res:
+            lines.append(f"  compile: {res['compile_first_s']:.1f} s first, {res['compile_cached_s']:.1f} s cached")
+        lines.append(f"  peak memory: {res['peak_rss_mb']:.0f} MB")
+        emit(res, json_out, "\n".join(lines))
+
+
+def _register_phase_commands() -> None:
+    from .phase_cmds import prepare_bed_command
+
+    app.command("prepare-bed")(prepare_bed_command)
+
+
+_register_phase_commands()
+
+
+def _register_study_commands() -> None:
+    from .study_cmds import export_vtk_command, report_command, run_command, status_command
+
+    app.command("run")(run_command)
+    app.command("status")(status_command)
+    app.command("report")(report_command)
+    app.command("export-vtk")(export_vtk_command)
+
+
+_register_study_commands()
+
+
+def main() -> None:
+    app()

@@ -1,0 +1,69 @@
+"""Shared CLI helpers: one-line errors, JSON output, progress that is quiet off a terminal."""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from contextlib import contextmanager
+
+import typer
+
+
+class UserError(Exception):
+    """An error the user can fix; printed as one line, exit status 2."""
+
+
+@contextmanager
+def clean_errors():
+    """Turn the project's expected failures into one clear line instead of a traceback."""
+    from pydantic import ValidationError
+
+    try:
+        yield
+    except ValidationError as e:
+        from ..config.models import format_validation_error
+
+        typer.echo(f"error: invalid configuration\n{format_validation_error(e)}", err=True)
+        raise typer.Exit(2) from None
+    except (UserError, ValueError, FileNotFoundError, RuntimeError) as e:
+        typer.echo(f"error: {e}", err=True)
+        raise typer.Exit(2) from None
+    except KeyboardInterrupt:
+        typer.echo("interrupted: the last checkpoint is kept; run the same command again to resume", err=True)
+        raise typer.Exit(130) from None
+
+
+def emit(data: dict, as_json: bool, human: str) -> None:
+    if as_json:
+        typer.echo(json.dumps(data, indent=2, default=float))
+    else:
+        typer.echo(human)
+
+
+class Progress:
+    """Phase, simulated time, steps/s and ETA on one refreshed line; silent unless a TTY."""
+
+    def __init__(self, enabled: bool | None = None, stream=None):
+        self.stream = stream or sys.stderr
+        self.enabled = self.stream.isatty() if enabled is None else enabled
+        self._t0 = time.time()
+        self._last = 0.0
+
+    def __call__(self, phase: str, t_sim: float, t_end: float, steps: int, wall: float) -> None:
+        if not self.enabled:
+            return
+        now = time.time()
+        if now - self._last < 0.5:
+            return
+        self._last = now
+        rate = steps / wall if wall > 0 else 0.0
+        frac = min(1.0, t_sim / t_end) if t_end > 0 else 0.0
+        eta = wall * (1.0 - frac) / frac if frac > 0 else float("nan")
+        self.stream.write(f"\r{phase:<22} t={t_sim:8.4f}/{t_end:.4f} s  {rate:9.0f} steps/s  ETA {eta:6.0f} s ")
+        self.stream.flush()
+
+    def done(self, line: str = "") -> None:
+        if self.enabled:
+            self.stream.write("\r" + line.ljust(80) + "\n")
+            self.stream.flush()

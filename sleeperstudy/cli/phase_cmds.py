@@ -1,0 +1,130 @@
+"""``prepare-bed`` and ``load``: one bed seed or one load amplitude, in the run store.
+
+Each phase run lands in the store folder a study would use for the same configuration
+(``runs/<phase>-<hash>``), so single commands and studies share their work.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import typer
+
+from .common import Progress, UserError, clean_errors, emit
+
+
+def _config(preset: str, seed: int, overrides: dict | None = None):
+    from ..config.models import RunConfig, preset as make_preset
+
+    base = make_preset(preset).model_dump()
+    base["seed"] = seed
+    for path, value in (overrides or {}).items():
+        node = base
+        *head, last = path.split(".")
+        for h in head:
+            node = node[h]
+        node[last] = value
+    return RunConfig.model_validate(base)
+
+
+def _set(path: str, value: str):
+    import json
+
+    try:
+        return path, json.loads(value)
+    except json.JSONDecodeError:
+        return path, value
+
+
+def parse_sets(sets: list[str] | None) -> dict:
+    out = {}
+    for item in sets or []:
+        if "=" not in item:
+            raise UserError(f"--set: {item!r} is not FIELD=VALUE (e.g. --set numerics.dt_safety=0.5)")
+        k, v = item.split("=", 1)
+        out.update([_set(k.strip(), v.strip())])
+    return out
+
+
+class _TeeProgress(Progress):
+    """Terminal progress plus the store's progress.json writer."""
+
+    def __init__(self, writer):
+        super().__init__()
+        self.writer = writer
+
+    def __call__(self, *args):
+        super().__call__(*args)
+        self.writer(*args)
+
+
+def run_phase(phase: str, cfg, store_root: Path, quiet: bool = False) -> tuple[dict, str]:
+    """Run ``phase`` of ``cfg`` (and any missing upstream phase) in the store; returns
+    (summary, run key)."""
+    from ..pipeline import run_bed, run_load, run_placement
+    from ..study.graph import RunNode, run_id
+    from ..study.store import ProgressWriter, RunStore
+
+    store = RunStore(store_root)
+    order = ["bed", "placement", "load"][: ["bed", "placement", "load"].index(phase) + 1]
+    parent = None
+    summary: dict = {}
+    key = ""
+    for ph in order:
+        node = RunNode(ph, run_id(cfg, ph), cfg, parent)
+        key = node.key
+        if store.state(key) == "done":
+            summary = store.summary(key) or {}
+            if not quiet:
+                typer.echo(f"{ph}: {key} already done", err=True)
+        else:
+            if not quiet:
+                typer.echo(f"{ph}: running {key}" + (" (resuming)" if store.state(key) != "pending" else ""), err=True)
+            folder = store.begin(key, node.spec)
+            progress = _TeeProgress(ProgressWriter(folder))
+            try:
+                if ph == "bed":
+                    summary = run_bed(cfg, folder, progress=progress)
+                elif ph == "placement":
+                    summary = run_placement(cfg, folder, store.run_dir(parent), progress=progress)
+                else:
+                    summary = run_load(cfg, folder, store.run_dir(parent), progress=progress)
+            except KeyboardInterrupt:
+                store.interrupt(key)
+                raise
+            except Exception as e:
+                store.fail(key, str(e))
+                raise
+            from ..study.worker import _jsonable
+
+            summary = _jsonable(summary)
+            store.finish(key, summary)
+        parent = key
+    return summary, key
+
+
+def prepare_bed_command(
+    seed: int = typer.Option(1, "--seed", help="bed seed (>= 0)"),
+    preset: str = typer.Option("thesis", "--preset", help="thesis or small"),
+    store: Path = typer.Option(Path("runs"), "--store", help="run store folder"),
+    sets: list[str] = typer.Option(None, "--set", help="override a config field: FIELD=VALUE (repeatable)"),
+    threads: int | None = typer.Option(None, "--threads", min=1, help="numba threads"),
+    json_out: bool = typer.Option(False, "--json", help="print the bed statistics as JSON"),
+):
+    """Rain, vibrate, compact and trim a ballast bed; print its statistics."""
+    with clean_errors():
+        if seed < 0:
+            raise UserError(f"--seed: {seed} -- must be >= 0")
+        over = parse_sets(sets)
+        if threads:
+            over["numerics.threads"] = threads
+        cfg = _config(preset, seed, over)
+        t0 = time.time()
+        s, key = run_phase("bed", cfg, store, quiet=json_out)
+        human = (
+            f"bed {key} (seed {seed}, {preset}): {s['clumps']} clumps, {s['mass']:.1f} kg, "
+            f"height {1e3 * s['height']:.1f} mm, porosity {s['porosity']:.4f} (interior {s['porosity_interior']:.4f}), "
+            f"coordination {s['coordination']:.2f}; {s['wall_time']:.0f} s wall ({time.time() - t0:.0f} s this call)"
+        )
+        emit(s | {"run": key}, json_out, human)

@@ -1,0 +1,222 @@
+"""Typer commands of the study layer: ``run``, ``status``, ``report``, ``export-vtk``.
+
+Registered by ``sleeperstudy/cli/app.py``. Imports of numpy, xarray, matplotlib, dask and
+pydantic happen inside the commands so ``sleeperstudy --help`` stays instant. Every error is
+one line per problem on stderr and exit code 2 (bad input) or 1 (a run failed).
+"""
+
+from __future__ import annotations
+
+import json as _json
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+
+# Test hooks: phase runners and result reader used instead of the real pipeline when set.
+RUNNERS: dict | None = None
+READER: Any = None
+
+StudyArg = Annotated[
+    Path | None,
+    typer.Argument(help="study file (TOML); default: the embedded studies/quick.toml", show_default=False),
+]
+StoreOpt = Annotated[Path, typer.Option("--store", help="run store root (one folder per run)")]
+JsonOpt = Annotated[bool, typer.Option("--json", help="print the result as JSON")]
+
+
+def _fail(message: str, code: int = 2) -> None:
+    for line in str(message).splitlines() or [""]:
+        typer.echo(f"error: {line}", err=True)
+    raise typer.Exit(code)
+
+
+def _load(study: Path | None):
+    from ..config.study import StudyError, load_study
+    from ..study.graph import build_graph
+
+    try:
+        spec = load_study(study)
+        graph = build_graph(spec.expand())
+    except StudyError as err:
+        _fail(str(err))
+    return spec, graph
+
+
+def _emit(data: Any) -> None:
+    typer.echo(_json.dumps(data, indent=2, default=str, allow_nan=False) if data is not None else "null")
+
+
+def _runs_table(graph, states: dict[str, str], store) -> list[dict]:
+    rows = []
+    for node in graph.order():
+        state = states[node.key]
+        action = {"done": "skip", "interrupted": "resume", "running": "busy"}.get(state, "run")
+        record = store.status(node.key)
+        rows.append(
+            {
+                "key": node.key,
+                "phase": node.phase,
+                "state": state,
+                "action": action,
+                "parent": node.parent,
+                "points": node.points,
+                "error": record.get("error"),
+                "attempts": record.get("attempts", 0),
+            }
+        )
+    return rows
+
+
+def run_command(
+    study: StudyArg = None,
+    dry_run: Annotated[bool, typer.Option("--dry-run", help="list what would run, run nothing")] = False,
+    store: StoreOpt = Path("runs"),
+    workers: Annotated[int | None, typer.Option("--workers", min=1, help="parallel runs (local pool)")] = None,
+    threads: Annotated[int | None, typer.Option("--threads", min=1, help="numba threads per run")] = None,
+    scheduler: Annotated[
+        str | None, typer.Option("--scheduler", help="Dask scheduler address (tcp://host:port): run on Dask")
+    ] = None,
+    emit_slurm: Annotated[
+        Path | None, typer.Option("--emit-slurm", help="write SLURM job-array scripts into DIR, run nothing")
+    ] = None,
+    json: JsonOpt = False,
+) -> None:
+    """Run a study: expand it into bed -> placement -> load runs, skip finished ones, resume interrupted ones."""
+    from ..study.executors import ExecutorError, plan, run_dask, run_local
+    from ..study.progress import Reporter
+    from ..study.store import RunStore
+
+    spec, graph = _load(study)
+    runs = RunStore(store)
+    states = plan(graph, runs)
+    counts = graph.counts()
+    if dry_run:
+        rows = _runs_table(graph, states, runs)
+        if json:
+            _emit({"study": spec.name, "store": str(store), "counts": counts, "runs": rows})
+            return
+        typer.echo(
+            f"study {spec.name}: {counts['bed']} bed(s), {counts['placement']} placement(s), {counts['load']} load(s)"
+        )
+        for r in rows:
+            typer.echo(f"  {r['action']:<6} {r['key']:<22} {r['state']}")
+        return
+    if emit_slurm is not None:
+        from ..study.slurm import emit_slurm as emit
+
+        n = emit(graph, runs, emit_slurm, study=spec.name, threads=threads or spec.executor.threads or 2)
+        if json:
+            _emit({"study": spec.name, "slurm_dir": str(emit_slurm), "array_tasks": n})
+        else:
+            typer.echo(f"wrote {emit_slurm}/submit.sh ({', '.join(f'{k}: {v}' for k, v in n.items())} array tasks)")
+        return
+    reporter = Reporter(runs, enabled=False if json else None)
+    ex = spec.executor
+    scheduler = scheduler or (ex.scheduler if ex.kind == "dask" else None)
+    try:
+        if scheduler or ex.kind in ("dask", "slurm"):
+            from ..study.executors import available_cores, dask_client
+
+            slurm = ex.slurm.model_dump() if ex.kind == "slurm" and ex.slurm is not None else None
+            if ex.kind == "slurm" and slurm is None and not scheduler:
+                _fail("executor.slurm: missing -- kind 'slurm' needs an [executor.slurm] block")
+            # kind = "dask" without an address: a LocalCluster of one-slot workers on this machine
+            local = (
+                (workers or ex.workers or max(1, available_cores() // (threads or ex.threads or 1)))
+                if not slurm
+                else None
+            )
+            client = dask_client(scheduler, slurm, local)
+            try:
+                outcome = run_dask(graph, runs, client, RUNNERS, threads or ex.threads, reporter)
+            finally:
+                client.close()
+        else:
+            outcome = run_local(graph, runs, RUNNERS, workers or ex.workers, threads or ex.threads, reporter)
+    except typer.Exit:
+        raise
+    except (ExecutorError, OSError, RuntimeError, ValueError) as err:
+        _fail(" ".join(str(err).split()) or type(err).__name__)
+    except KeyboardInterrupt:
+        typer.echo("interrupted: finished runs are kept; run again to resume", err=True)
+        raise typer.Exit(130) from None
+    result = {"study": spec.name, "store": str(store), "counts": counts, **outcome.as_dict()}
+    if json:
+        _emit(result)
+    else:
+        done = outcome.counts()
+        typer.echo(f"study {spec.name}: " + ", ".join(f"{v} {k}" for k, v in sorted(done.items())))
+        for key, message in outcome.errors.items():
+            typer.echo(f"  {outcome.states[key]}: {key}: {message}", err=True)
+    if not outcome.ok:
+        raise typer.Exit(1)
+
+
+def status_command(study: StudyArg = None, store: StoreOpt = Path("runs"), json: JsonOpt = False) -> None:
+    """Show the state of every run of a study (pending / running / interrupted / done / failed)."""
+    from ..study.executors import plan
+    from ..study.store import RunStore
+
+    spec, graph = _load(study)
+    runs = RunStore(store)
+    states = plan(graph, runs)
+    rows = _runs_table(graph, states, runs)
+    totals: dict[str, int] = {}
+    for s in states.values():
+        totals[s] = totals.get(s, 0) + 1
+    if json:
+        _emit({"study": spec.name, "store": str(store), "states": totals, "runs": rows})
+        return
+    typer.echo(f"study {spec.name} in {store}: " + ", ".join(f"{v} {k}" for k, v in sorted(totals.items())))
+    for r in rows:
+        tail = f"  {r['error']}" if r["error"] and r["state"] == "failed" else ""
+        typer.echo(f"  {r['state']:<11} {r['key']:<22}{tail}")
+
+
+def report_command(
+    study: StudyArg = None,
+    store: StoreOpt = Path("runs"),
+    out: Annotated[Path | None, typer.Option("--out", help="output folder (default: reports/<study name>)")] = None,
+    json: JsonOpt = False,
+) -> None:
+    """Aggregate a study's finished runs: results.nc (NetCDF), thesis figures 28-39, summary.md."""
+    from ..io.netcdf import build_dataset
+    from ..report import make_report
+    from ..study.store import RunStore
+
+    spec, graph = _load(study)
+    out = out or Path("reports") / spec.name
+    try:
+        ds = build_dataset(graph, RunStore(store), read=READER, study=spec)
+    except (ValueError, OSError, KeyError) as err:
+        _fail(" ".join(str(err).split()))
+    try:
+        result = make_report(ds, out, title=f"Study {spec.name}")
+    except (ValueError, OSError, RuntimeError, KeyError) as err:
+        _fail(" ".join(str(err).split()))
+    if json:
+        _emit(result)
+        return
+    typer.echo(f"report of {spec.name}: {len(result['figures'])} figures, tables in {result['summary']}")
+    typer.echo(f"  NetCDF: {result['netcdf']}")
+
+
+def export_vtk_command(
+    run: Annotated[Path, typer.Argument(help="run folder, e.g. runs/load-0123456789ab")],
+    out: Annotated[Path | None, typer.Option("--out", help="output folder (default: <run>/vtk)")] = None,
+    json: JsonOpt = False,
+) -> None:
+    """Write ParaView files of a run: spheres (.vtp), sleeper surface (.vtp) and a .pvd series in physical time."""
+    from ..io.vtk import export_run
+
+    if not run.is_dir():
+        _fail(f"run: {str(run)!r} -- no such run folder")
+    try:
+        result = export_run(run, out or run / "vtk")
+    except (ValueError, OSError, KeyError) as err:
+        _fail(" ".join(str(err).split()))
+    if json:
+        _emit(result)
+        return
+    typer.echo(f"wrote {result['pvd']} ({len(result['frames'])} frame(s))")

@@ -1,0 +1,565 @@
+"""Ballast spheres against the PFM sleeper surface (PHYSICS.md sec. 3-4).
+
+The surface is the Minkowski sum of the skeleton (PFacet triangles, their edges and nodes)
+with the node radius R. A sphere (centre c, radius r) overlaps it by ``R + r - d`` where d is
+its distance to the skeleton. Per sphere and step:
+
+1. every candidate facet gives its closest point to c (Ericson 2005, "Real-Time Collision
+   Detection", sec. 5.1.5) and the feature it lies on: the facet's interior, one of its edges
+   (a link) or one of its corners (a node); overlapping ones are kept;
+2. a feature is kept only if it is a local minimum of the distance over the whole mesh: every
+   facet containing that edge or node must report the same feature (the distance is convex on
+   a triangle, so a facet reporting another point proves the feature is not a minimum). On a
+   flat or convex region this leaves exactly the global closest point: the same force on a
+   face, a shared edge or a shared vertex, and free or convex edges (where no facet interior
+   is closest) are never missed;
+3. local minima whose normals are within ``theta_merge`` of a deeper one are one contact (the
+   deeper wins): a sphere over a gently concave fold projects into two faces but touches one
+   surface, so it gets one force, continuous across the fold. Minima with more different
+   normals (a sphere in a sharp concave corner) are separate contacts, up to MAXC;
+4. the linear law (dem.contact_law) gives the force; the shear spring is stored per
+   (sphere, slot), not per element, and a new contact takes over the slot whose last normal is
+   closest to its own, so the history moves with the sphere across faces, edges and nodes;
+5. the reaction is shared by the nodes of the current feature: barycentric weights on a face,
+   (1 - t, t) on an edge, 1 on a node; the moment of the force about the skeleton point
+   (lever from the skeleton point to the contact point) is shared as node torques with the
+   same weights, so the node forces sum to the reaction and the moments balance.
+
+Contact stiffness radii (option ``contact_radius``): ``virtual_sphere`` (R_s and the node
+radius, the thesis) or ``wall_like`` (R_s for both). Ties are broken by feature key, node sums
+run in candidate (sphere index) order: results do not depend on facet order or thread count.
+"""
+
+import math
+from collections import namedtuple
+
+import numpy as np
+
+from ._jit import jit, pjit, prange
+from .contact_law import contact_force, linear_stiffness, viscous_coefficient
+from .state import M_E, M_MU, M_NU, P_DT, P_XI
+
+MAXC = 4  # contacts per (sphere, sleeper)
+MAXF = 24  # overlapping facets examined per sphere (overflow is flagged)
+
+# external parameter record columns
+X_E, X_NU, X_MU, X_MODE, X_RADIUS, X_COS_MERGE = 0, 1, 2, 3, 4, 5
+VIRTUAL_SPHERE = 0
+WALL_LIKE = 1
+
+# feature keys: type + 4 * id
+F_FACE, F_EDGE, F_NODE = 0, 1, 2
+
+SleeperContacts = namedtuple(
+    "SleeperContacts",
+    [
+        "node_body",  # (nn,) int64 body of each node
+        "facets",  # (nf, 3) int64 node ids
+        "facet_links",  # (nf, 3) int64 link of edge k = (v_k, v_k+1)
+        "links",  # (nl, 2) int64 node ids of each link
+        "ext",  # (6,) E [Pa], nu, mu, mode (0 virtual sphere, 1 wall-like), R [m], cos(theta_merge)
+        "skin",  # (1,) [m] candidate skin (set at rebuild)
+        "ref_node_pos",  # (nn, 3) [m] node positions at the last candidate rebuild
+        "n_cand",  # (1,) int64 candidate spheres
+        "cand_sphere",  # (cap,) int64 candidate spheres, increasing index
+        "cand_start",  # (cap + 1,) int64 CSR into cand_facet
+        "cand_facet",  # (fcap,) int64
+        "hist",  # (ns, MAXC, 3) [N] shear spring of each (sphere, slot)
+        "hnormal",  # (ns, MAXC, 3) last normal of each slot (sphere -> sleeper)
+        "hactive",  # (ns, MAXC) int64 1 if the slot holds a contact
+        "c_nodes",  # (cap, MAXC, 3) int64 nodes sharing each contact (-1 unused)
+        "c_w",  # (cap, MAXC, 3) [-] their weights
+        "c_force",  # (cap, MAXC, 3) [N] force on the sleeper
+        "c_torque",  # (cap, MAXC, 3) [N m] lever moment about the skeleton point, on the sleeper
+        "c_point",  # (cap, MAXC, 3) [m] contact point
+        "c_normal",  # (cap, MAXC, 3) sphere -> sleeper
+        "c_overlap",  # (cap, MAXC) [m] > 0 in contact, 0 for an empty slot
+        "c_kn",  # (cap, MAXC) [N/m] normal stiffness
+        "c_key",  # (cap, MAXC) int64 feature key (type + 4 id)
+        "s_key",  # (cap, MAXF) int64 scratch: feature of each overlapping facet
+        "s_facet",  # (cap, MAXF) int64 scratch
+        "s_d",  # (cap, MAXF) scratch distances
+        "s_p",  # (cap, MAXF, 3) scratch skeleton points
+        "s_w",  # (cap, MAXF, 3) scratch weights
+        "s_nodes",  # (cap, MAXF, 3) int64 scratch nodes
+        "s_keep",  # (cap, MAXF) int64 scratch
+        "cforce",  # (nn, 3) [N] ballast force on each node this step
+        "ctorque",  # (nn, 3) [N m] ballast torque on each node this step
+        "count",  # (1,) int64 contacts this step
+        "overflow",  # (1,) int64 > 0 if a sphere had more than MAXF overlapping facets
+    ],
+)
+
+
+@jit
+def closest_on_triangle(px, py, pz, ax, ay, az, bx, by, bz, cx, cy, cz):
+    """Closest point of triangle abc to p and its region.
+
+    Returns (region, wa, wb, wc): region 0 interior, 1 edge ab, 2 edge bc, 3 edge ca,
+    4 vertex a, 5 vertex b, 6 vertex c; w are the barycentric weights of the closest point.
+    Voronoi-region walk of Ericson (2005), sec. 5.1.5.
+    """
+    abx, aby, abz = bx - ax, by - ay, bz - az
+    acx, acy, acz = cx - ax, cy - ay, cz - az
+    apx, apy, apz = px - ax, py - ay, pz - az
+    d1 = abx * apx + aby * apy + abz * apz
+    d2 = acx * apx + acy * apy + acz * apz
+    if d1 <= 0.0 and d2 <= 0.0:
+        return 4, 1.0, 0.0, 0.0
+    bpx, bpy, bpz = px - bx, py - by, pz - bz
+    d3 = abx * bpx + aby * bpy + abz * bpz
+    d4 = acx * bpx + acy * bpy + acz * bpz
+    if d3 >= 0.0 and d4 <= d3:
+        return 5, 0.0, 1.0, 0.0
+    vc = d1 * d4 - d3 * d2
+    if vc <= 0.0 and d1 >= 0.0 and d3 <= 0.0:
+        t = d1 / (d1 - d3)
+        return 1, 1.0 - t, t, 0.0
+    cpx, cpy, cpz = px - cx, py - cy, pz - cz
+    d5 = abx * cpx + aby * cpy + abz * cpz
+    d6 = acx * cpx + acy * cpy + acz * cpz
+    if d6 >= 0.0 and d5 <= d6:
+        return 6, 0.0, 0.0, 1.0
+    vb = d5 * d2 - d1 * d6
+    if vb <= 0.0 and d2 >= 0.0 and d6 <= 0.0:
+        t = d2 / (d2 - d6)
+        return 3, 1.0 - t, 0.0, t
+    va = d3 * d6 - d5 * d4
+    if va <= 0.0 and (d4 - d3) >= 0.0 and (d5 - d6) >= 0.0:
+        t = (d4 - d3) / ((d4 - d3) + (d5 - d6))
+        return 2, 0.0, 1.0 - t, t
+    den = 1.0 / (va + vb + vc)
+    v = vb * den
+    w = vc * den
+    return 0, 1.0 - v - w, v, w
+
+
+@jit
+def _inward_normal(pos, node_body, facets, f):
+    """Minus the unit normal of facet f (counter-clockwise seen from outside)."""
+    a = node_body[facets[f, 0]]
+    b = node_body[facets[f, 1]]
+    c = node_body[facets[f, 2]]
+    u0, u1, u2 = pos[b, 0] - pos[a, 0], pos[b, 1] - pos[a, 1], pos[b, 2] - pos[a, 2]
+    v0, v1, v2 = pos[c, 0] - pos[a, 0], pos[c, 1] - pos[a, 1], pos[c, 2] - pos[a, 2]
+    n0 = u1 * v2 - u2 * v1
+    n1 = u2 * v0 - u0 * v2
+    n2 = u0 * v1 - u1 * v0
+    s = math.sqrt(n0 * n0 + n1 * n1 + n2 * n2)
+    return -n0 / s, -n1 / s, -n2 / s
+
+
+@jit
+def _has(table, f, v):
+    """v is one of table[f, 0:3] (a facet's links or nodes)."""
+    return table[f, 0] == v or table[f, 1] == v or table[f, 2] == v
+
+
+@jit
+def _candidate_block(blk, bodies, spheres, mats, sc, dt, xi, block):
+    """Contacts of candidates blk*block .. ; returns their largest overlap / r."""
+    worst = 0.0
+    R = sc.ext[X_RADIUS]
+    E_x = sc.ext[X_E]
+    nu_x = sc.ext[X_NU]
+    mu_x = sc.ext[X_MU]
+    wall_like = sc.ext[X_MODE] == WALL_LIKE
+    cos_merge = sc.ext[X_COS_MERGE]
+    pos = bodies.pos
+    sel = np.empty(MAXC, np.int64)
+    taken = np.zeros(MAXC, np.int64)
+    slot_of = np.full(MAXC, -1, np.int64)
+    for ci in range(blk * block, min((blk + 1) * block, sc.n_cand[0])):
+        s = sc.cand_sphere[ci]
+        r = spheres.radius[s]
+        x0, x1, x2 = spheres.pos[s, 0], spheres.pos[s, 1], spheres.pos[s, 2]
+        reach = R + r
+        # steps 1-2: closest feature of each candidate facet, then the local minima
+        m = 0
+        for q in range(sc.cand_start[ci], sc.cand_start[ci + 1]):
+            f = sc.cand_facet[q]
+            na = sc.facets[f, 0]
+            nb = sc.facets[f, 1]
+            nc = sc.facets[f, 2]
+            ba = sc.node_body[na]
+            bb = sc.node_body[nb]
+            bc = sc.node_body[nc]
+            region, wa, wb, wc = closest_on_triangle(
+                x0, x1, x2, pos[ba, 0], pos[ba, 1], pos[ba, 2], pos[bb, 0], pos[bb, 1], pos[bb, 2],
+                pos[bc, 0], pos[bc, 1], pos[bc, 2],
+            )  # fmt: skip
+            p0 = wa * pos[ba, 0] + wb * pos[bb, 0] + wc * pos[bc, 0]
+            p1 = wa * pos[ba, 1] + wb * pos[bb, 1] + wc * pos[bc, 1]
+            p2 = wa * pos[ba, 2] + wb * pos[bb, 2] + wc * pos[bc, 2]
+            e0, e1, e2 = p0 - x0, p1 - x1, p2 - x2
+            d = math.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
+            if d >= reach:
+                continue
+            if m >= MAXF:
+                sc.overflow[0] += 1
+                break
+            id0, id1, id2 = na, nb, nc
+            if region == 0:
+                key = F_FACE + 4 * f
+            elif region <= 3:
+                e = region - 1
+                lk = sc.facet_links[f, e]
+                key = F_EDGE + 4 * lk
+                # the edge's own parametrisation: weights independent of the facet that found it
+                i = sc.links[lk, 0]
+                j = sc.links[lk, 1]
+                bi = sc.node_body[i]
+                bj = sc.node_body[j]
+                g0 = pos[bj, 0] - pos[bi, 0]
+                g1 = pos[bj, 1] - pos[bi, 1]
+                g2 = pos[bj, 2] - pos[bi, 2]
+                t = ((x0 - pos[bi, 0]) * g0 + (x1 - pos[bi, 1]) * g1 + (x2 - pos[bi, 2]) * g2) / (g0 * g0 + g1 * g1 + g2 * g2)
+                t = min(max(t, 0.0), 1.0)
+                id0, id1, id2 = i, j, -1
+                wa, wb, wc = 1.0 - t, t, 0.0
+                p0 = pos[bi, 0] + t * g0
+                p1 = pos[bi, 1] + t * g1
+                p2 = pos[bi, 2] + t * g2
+                e0, e1, e2 = p0 - x0, p1 - x1, p2 - x2
+                d = math.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
+            else:
+                k = sc.facets[f, region - 4]
+                key = F_NODE + 4 * k
+                bk = sc.node_body[k]
+                id0, id1, id2 = k, -1, -1
+                wa, wb, wc = 1.0, 0.0, 0.0
+                p0, p1, p2 = pos[bk, 0], pos[bk, 1], pos[bk, 2]
+            sc.s_key[ci, m] = key
+            sc.s_facet[ci, m] = f
+            sc.s_d[ci, m] = d
+            sc.s_p[ci, m, 0] = p0
+            sc.s_p[ci, m, 1] = p1
+            sc.s_p[ci, m, 2] = p2
+            sc.s_w[ci, m, 0] = wa
+            sc.s_w[ci, m, 1] = wb
+            sc.s_w[ci, m, 2] = wc
+            sc.s_nodes[ci, m, 0] = id0
+            sc.s_nodes[ci, m, 1] = id1
+            sc.s_nodes[ci, m, 2] = id2
+            m += 1
+        # local minima, one entry per feature (the first with its key)
+        for a in range(m):
+            key = sc.s_key[ci, a]
+            keep = 1
+            for b in range(a):
+                if sc.s_key[ci, b] == key:
+                    keep = 0
+                    break
+            if keep and key % 4 != F_FACE:
+                fid = key // 4
+                for b in range(m):
+                    g = sc.s_facet[ci, b]
+                    if sc.s_key[ci, b] == key:
+                        continue
+                    if key % 4 == F_EDGE:
+                        inside = _has(sc.facet_links, g, fid)
+                    else:
+                        inside = _has(sc.facets, g, fid)
+                    if inside:
+                        keep = 0
+                        break
+            sc.s_keep[ci, a] = keep
+        # step 3: deepest first (ties by key), merge near-parallel normals
+        for k in range(MAXC):
+            sc.c_overlap[ci, k] = 0.0
+            sc.c_nodes[ci, k, 0] = -1
+        nsel = 0
+        while nsel < MAXC:
+            best = -1
+            for a in range(m):
+                if sc.s_keep[ci, a] != 1:
+                    continue
+                if best < 0 or sc.s_d[ci, a] < sc.s_d[ci, best] or (
+                    sc.s_d[ci, a] == sc.s_d[ci, best] and sc.s_key[ci, a] < sc.s_key[ci, best]
+                ):
+                    best = a
+            if best < 0:
+                break
+            sc.s_keep[ci, best] = 2
+            d = sc.s_d[ci, best]
+            if d > 1e-12 * R:
+                n0 = (sc.s_p[ci, best, 0] - x0) / d
+                n1 = (sc.s_p[ci, best, 1] - x1) / d
+                n2 = (sc.s_p[ci, best, 2] - x2) / d
+            else:
+                # centre on the skeleton: push out along the facet's outward normal
+                n0, n1, n2 = _inward_normal(pos, sc.node_body, sc.facets, sc.s_facet[ci, best])
+            merged = False
+            for k in range(nsel):
+                if n0 * sc.c_normal[ci, k, 0] + n1 * sc.c_normal[ci, k, 1] + n2 * sc.c_normal[ci, k, 2] > cos_merge:
+                    merged = True
+                    break
+            if merged:
+                continue
+            sel[nsel] = best
+            sc.c_normal[ci, nsel, 0] = n0
+            sc.c_normal[ci, nsel, 1] = n1
+            sc.c_normal[ci, nsel, 2] = n2
+            nsel += 1
+        # step 4: slots. Match each new contact to the free old slot with the closest normal.
+        taken[:] = 0
+        slot_of[:] = -1
+        for k in range(nsel):
+            best = -1
+            best_c = cos_merge
+            for q in range(MAXC):
+                if sc.hactive[s, q] == 0 or taken[q]:
+                    continue
+                c = (sc.c_normal[ci, k, 0] * sc.hnormal[s, q, 0] + sc.c_normal[ci, k, 1] * sc.hnormal[s, q, 1]
+                     + sc.c_normal[ci, k, 2] * sc.hnormal[s, q, 2])  # fmt: skip
+                if c > best_c:
+                    best_c = c
+                    best = q
+            if best >= 0:
+                taken[best] = 1
+                slot_of[k] = best
+        for q in range(MAXC):
+            if not taken[q]:
+                sc.hactive[s, q] = 0
+                sc.hist[s, q, 0] = 0.0
+                sc.hist[s, q, 1] = 0.0
+                sc.hist[s, q, 2] = 0.0
+        for k in range(nsel):
+            if slot_of[k] < 0:
+                for q in range(MAXC):
+                    if not taken[q]:
+                        taken[q] = 1
+                        slot_of[k] = q
+                        break
+        # step 5: forces
+        b = spheres.body[s]
+        X0, X1, X2 = pos[b, 0], pos[b, 1], pos[b, 2]
+        ms = spheres.mat[s]
+        E_s = mats[ms, M_E]
+        nu_s = mats[ms, M_NU]
+        kn, ks = linear_stiffness(E_s, r, nu_s, E_x, r if wall_like else R, nu_x)
+        mu = min(mats[ms, M_MU], mu_x)
+        cn = viscous_coefficient(xi, kn, bodies.mass[b]) if xi > 0.0 else 0.0
+        for k in range(nsel):
+            a = sel[k]
+            q = slot_of[k]
+            n0, n1, n2 = sc.c_normal[ci, k, 0], sc.c_normal[ci, k, 1], sc.c_normal[ci, k, 2]
+            overlap = R + r - sc.s_d[ci, a]
+            lever = r - 0.5 * overlap
+            c0 = x0 + lever * n0
+            c1 = x1 + lever * n1
+            c2 = x2 + lever * n2
+            sp0, sp1, sp2 = sc.s_p[ci, a, 0], sc.s_p[ci, a, 1], sc.s_p[ci, a, 2]
+            # velocity of the sleeper at c: interpolated node motion + mean spin about the lever
+            v0 = 0.0
+            v1 = 0.0
+            v2 = 0.0
+            w0 = 0.0
+            w1 = 0.0
+            w2 = 0.0
+            for e in range(3):
+                nd = sc.s_nodes[ci, a, e]
+                sc.c_nodes[ci, k, e] = nd
+                wt = sc.s_w[ci, a, e]
+                sc.c_w[ci, k, e] = wt
+                if nd >= 0:
+                    bn = sc.node_body[nd]
+                    v0 += wt * bodies.vel[bn, 0]
+                    v1 += wt * bodies.vel[bn, 1]
+                    v2 += wt * bodies.vel[bn, 2]
+                    w0 += wt * bodies.omega[bn, 0]
+                    w1 += wt * bodies.omega[bn, 1]
+                    w2 += wt * bodies.omega[bn, 2]
+            l0, l1, l2 = c0 - sp0, c1 - sp1, c2 - sp2
+            v0 += w1 * l2 - w2 * l1
+            v1 += w2 * l0 - w0 * l2
+            v2 += w0 * l1 - w1 * l0
+            a0, a1, a2 = c0 - X0, c1 - X1, c2 - X2
+            ws0, ws1, ws2 = bodies.omega[b, 0], bodies.omega[b, 1], bodies.omega[b, 2]
+            dv0 = bodies.vel[b, 0] + ws1 * a2 - ws2 * a1 - v0
+            dv1 = bodies.vel[b, 1] + ws2 * a0 - ws0 * a2 - v1
+            dv2 = bodies.vel[b, 2] + ws0 * a1 - ws1 * a0 - v2
+            spin_n = 0.5 * ((ws0 + w0) * n0 + (ws1 + w1) * n1 + (ws2 + w2) * n2)
+            g0, g1, g2, f_n, sliding = contact_force(
+                sc.hist[s, q], n0, n1, n2, dv0, dv1, dv2, spin_n, overlap, kn, ks, cn, mu, dt
+            )
+            sc.hactive[s, q] = 1
+            sc.hnormal[s, q, 0] = n0
+            sc.hnormal[s, q, 1] = n1
+            sc.hnormal[s, q, 2] = n2
+            spheres.force[s, 0] += g0
+            spheres.force[s, 1] += g1
+            spheres.force[s, 2] += g2
+            spheres.torque[s, 0] += a1 * g2 - a2 * g1
+            spheres.torque[s, 1] += a2 * g0 - a0 * g2
+            spheres.torque[s, 2] += a0 * g1 - a1 * g0
+            sc.c_force[ci, k, 0] = -g0
+            sc.c_force[ci, k, 1] = -g1
+            sc.c_force[ci, k, 2] = -g2
+            sc.c_torque[ci, k, 0] = -(l1 * g2 - l2 * g1)
+            sc.c_torque[ci, k, 1] = -(l2 * g0 - l0 * g2)
+            sc.c_torque[ci, k, 2] = -(l0 * g1 - l1 * g0)
+            sc.c_point[ci, k, 0] = c0
+            sc.c_point[ci, k, 1] = c1
+            sc.c_point[ci, k, 2] = c2
+            sc.c_overlap[ci, k] = overlap
+            sc.c_kn[ci, k] = kn
+            sc.c_key[ci, k] = sc.s_key[ci, a]
+            ratio = overlap / r
+            if ratio > worst:
+                worst = ratio
+    return worst
+
+
+CAND_BLOCK = 16
+
+
+@jit
+def _scatter(sc):
+    """Node reactions in candidate order (deterministic); returns the contact count."""
+    cforce = sc.cforce
+    ctorque = sc.ctorque
+    cforce[:] = 0.0
+    ctorque[:] = 0.0
+    count = 0
+    for ci in range(sc.n_cand[0]):
+        for k in range(MAXC):
+            if sc.c_overlap[ci, k] <= 0.0:
+                continue
+            count += 1
+            for e in range(3):
+                nd = sc.c_nodes[ci, k, e]
+                if nd < 0:
+                    continue
+                wt = sc.c_w[ci, k, e]
+                for j in range(3):
+                    cforce[nd, j] += wt * sc.c_force[ci, k, j]
+                    ctorque[nd, j] += wt * sc.c_torque[ci, k, j]
+    sc.count[0] = count
+    return count
+
+
+@pjit
+def sleeper_contacts(bodies, spheres, mats, params, sc):
+    """All sphere-sleeper contacts of this step; adds to spheres.force/torque (call after
+    sphere_forces), fills sc.cforce/ctorque/count. Returns the largest overlap / r."""
+    dt = params[P_DT]
+    xi = params[P_XI]
+    nblk = (sc.n_cand[0] + CAND_BLOCK - 1) // CAND_BLOCK
+    worst = 0.0
+    for blk in prange(nblk):
+        worst = max(worst, _candidate_block(blk, bodies, spheres, mats, sc, dt, xi, CAND_BLOCK))
+    _scatter(sc)
+    return worst
+
+
+@jit
+def node_displacement2(bodies, sc):
+    """Largest squared node displacement since the last candidate rebuild."""
+    d2 = 0.0
+    for k in range(sc.node_body.shape[0]):
+        b = sc.node_body[k]
+        e0 = bodies.pos[b, 0] - sc.ref_node_pos[k, 0]
+        e1 = bodies.pos[b, 1] - sc.ref_node_pos[k, 1]
+        e2 = bodies.pos[b, 2] - sc.ref_node_pos[k, 2]
+        d2 = max(d2, e0 * e0 + e1 * e1 + e2 * e2)
+    return d2
+
+
+@jit
+def find_candidates(bodies, spheres, sc, skin, cand_sphere, cand_start, cand_facet):
+    """Spheres within R + r + skin of a facet's bounding box, with those facets (CSR).
+
+    Writes at most the capacity of the output arrays; returns (spheres, facet entries)
+    needed, so the caller can grow the arrays and call again.
+    """
+    nn = sc.node_body.shape[0]
+    nf = sc.facets.shape[0]
+    R = sc.ext[X_RADIUS]
+    pos = bodies.pos
+    lo = np.empty((nf, 3))
+    hi = np.empty((nf, 3))
+    glo = np.full(3, np.inf)
+    ghi = np.full(3, -np.inf)
+    for f in range(nf):
+        for j in range(3):
+            a = pos[sc.node_body[sc.facets[f, 0]], j]
+            b = pos[sc.node_body[sc.facets[f, 1]], j]
+            c = pos[sc.node_body[sc.facets[f, 2]], j]
+            lo[f, j] = min(a, min(b, c)) - R - skin
+            hi[f, j] = max(a, max(b, c)) + R + skin
+            glo[j] = min(glo[j], lo[f, j])
+            ghi[j] = max(ghi[j], hi[f, j])
+    for k in range(nn):
+        for j in range(3):
+            sc.ref_node_pos[k, j] = pos[sc.node_body[k], j]
+    ns = spheres.radius.shape[0]
+    cap = cand_sphere.shape[0]
+    fcap = cand_facet.shape[0]
+    n = 0
+    nfe = 0
+    for s in range(ns):
+        r = spheres.radius[s]
+        x0, x1, x2 = spheres.pos[s, 0], spheres.pos[s, 1], spheres.pos[s, 2]
+        if (x0 < glo[0] - r or x0 > ghi[0] + r or x1 < glo[1] - r or x1 > ghi[1] + r
+                or x2 < glo[2] - r or x2 > ghi[2] + r):  # fmt: skip
+            continue
+        first = nfe
+        for f in range(nf):
+            if (x0 >= lo[f, 0] - r and x0 <= hi[f, 0] + r and x1 >= lo[f, 1] - r and x1 <= hi[f, 1] + r
+                    and x2 >= lo[f, 2] - r and x2 <= hi[f, 2] + r):  # fmt: skip
+                if nfe < fcap:
+                    cand_facet[nfe] = f
+                nfe += 1
+        if nfe == first:
+            continue
+        if n < cap:
+            cand_sphere[n] = s
+            cand_start[n] = first
+            cand_start[n + 1] = nfe
+        n += 1
+    return n, nfe
+
+
+@jit
+def clear_history(sc, keep):
+    """Reset the slots of spheres that are no longer candidates (keep: (ns,) 0/1)."""
+    for s in range(sc.hactive.shape[0]):
+        if keep[s] == 0:
+            for q in range(MAXC):
+                if sc.hactive[s, q]:
+                    sc.hactive[s, q] = 0
+                    sc.hist[s, q, 0] = 0.0
+                    sc.hist[s, q, 1] = 0.0
+                    sc.hist[s, q, 2] = 0.0
+
+
+@jit
+def contact_kext(bodies, spheres, sc, kext, node_kext):
+    """Time-step stiffness: links (node_kext (nn, 2)) plus the current contacts.
+
+    Node k of a contact gets w_k kn (and w_k kn R^2 rotational), the sphere's body kn and
+    kn |c - X_b|^2; other bodies keep kext = 0 (the time step's floor covers new contacts).
+    """
+    kext[:] = 0.0
+    R = sc.ext[X_RADIUS]
+    for k in range(sc.node_body.shape[0]):
+        kext[sc.node_body[k], 0] = node_kext[k, 0]
+        kext[sc.node_body[k], 1] = node_kext[k, 1]
+    for ci in range(sc.n_cand[0]):
+        s = sc.cand_sphere[ci]
+        b = spheres.body[s]
+        for k in range(MAXC):
+            if sc.c_overlap[ci, k] <= 0.0:
+                continue
+            kn = sc.c_kn[ci, k]
+            a0 = sc.c_point[ci, k, 0] - bodies.pos[b, 0]
+            a1 = sc.c_point[ci, k, 1] - bodies.pos[b, 1]
+            a2 = sc.c_point[ci, k, 2] - bodies.pos[b, 2]
+            kext[b, 0] += kn
+            kext[b, 1] += kn * (a0 * a0 + a1 * a1 + a2 * a2)
+            for e in range(3):
+                nd = sc.c_nodes[ci, k, e]
+                if nd >= 0:
+                    kext[sc.node_body[nd], 0] += sc.c_w[ci, k, e] * kn
+                    kext[sc.node_body[nd], 1] += sc.c_w[ci, k, e] * kn * R * R

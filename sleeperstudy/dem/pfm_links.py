@@ -1,0 +1,359 @@
+"""Cohesive 6-DOF beam links between sleeper nodes (PHYSICS.md sec. 4; Bourrier et al. 2013).
+
+Stiffnesses are fixed at creation from the initial length L0 (node radius R):
+``kn = E pi R^2 / L0``, ``ks = 12 E I / L0^3``, ``kr = E I / L0``, ``ktw = G J / L0`` with
+``I = pi R^4 / 4``, ``J = 2 I``, ``G = E / (2 (1 + nu))``.
+
+Forces, all in total form (no drift from accumulated increments), for link (i, j) with current
+length L and unit vector n = (x_j - x_i) / L:
+
+- normal: ``f_n = kn (L - L0)`` (tension > 0), on i ``+f_n n``;
+- shear: every node carries the link direction it had at creation in its own body frame
+  (``e_i``, ``e_j``); rotated by the node's current orientation these give d_i, d_j. With
+  m = (d_i + d_j) / 2, the shear displacement of j relative to i is
+  ``u_s = -L (m - (m . n) n)``, which linearises to ``delta_t - (L/2)(theta_i + theta_j) x n``
+  (the relative transverse displacement corrected by the node rotations); on i ``+ks u_s``,
+  applied at the midpoint, so both nodes get the torque ``(L/2) n x (ks u_s)``;
+- bending and twist: the relative rotation ``dq = (q_i^* q_j)(q_i0^* q_j0)^*`` as a rotation
+  vector phi (world frame), split into twist ``(phi . n) n`` and bending; on i
+  ``+kr phi_b + ktw phi_t``, on j the opposite.
+
+Linearised, this is exactly the Euler-Bernoulli frame element (e.g. Przemieniecki 1968,
+"Theory of Matrix Structural Analysis", ch. 5): (12, 6 L, 4 L^2, 2 L^2) EI / L^3.
+Yade (Law2_ScGridCoGeom_CohFrictPhys_CundallStrack) additionally scales the shear increment by
+2R/L ("ratcheting" correction), about 7x softer in shear for the thesis mesh; not done here.
+
+Cohesion (Yade CohFrictMat): limits are stresses on the link cross-section pi R^2. A tensile
+normal force above ``coh_n pi R^2`` breaks the link (state 2: no interaction). A shear force
+above ``coh_s pi R^2`` removes the cohesion (state 1: the link then only resists compression,
+with no shear, bending or twist). The thesis uses 1e99 Pa for both (unbreakable).
+"""
+
+import math
+from collections import namedtuple
+
+import numpy as np
+
+from ._jit import jit, pjit, prange
+
+Links = namedtuple(
+    "Links",
+    [
+        "bi",  # (nl,) int64 body of node i
+        "bj",  # (nl,) int64 body of node j
+        "L0",  # (nl,) [m] length at creation
+        "kn",  # (nl,) [N/m]
+        "ks",  # (nl,) [N/m]
+        "kr",  # (nl,) [N m/rad]
+        "ktw",  # (nl,) [N m/rad]
+        "e_i",  # (nl, 3) unit link direction in i's body frame at creation
+        "e_j",  # (nl, 3) unit link direction in j's body frame at creation
+        "q0",  # (nl, 4) relative orientation q_i^* q_j at creation
+        "fn_max",  # (nl,) [N] tensile limit (coh_n pi R^2)
+        "fs_max",  # (nl,) [N] shear limit (coh_s pi R^2)
+        "state",  # (nl,) int64: 0 cohesive, 1 cohesion lost (compression only), 2 broken
+        "force",  # (nl, 3) [N] force on node i (j gets minus)
+        "torque_i",  # (nl, 3) [N m] torque on node i
+        "torque_j",  # (nl, 3) [N m] torque on node j
+        "f_n",  # (nl,) [N] normal force, tension > 0
+        "node_start",  # (nn + 1,) int64 CSR: links at each node, in increasing link index
+        "node_link",  # (2 nl,) int64
+        "node_side",  # (2 nl,) int64 0 if the node is the link's i, 1 if j
+        "node_body",  # (nn,) int64 body index of each node
+    ],
+)
+
+COHESIVE = 0
+COHESION_LOST = 1
+BROKEN = 2
+
+
+def make_links(node_pos, node_quat, node_body, pairs, E, nu, R, coh_n=1e99, coh_s=1e99) -> Links:
+    """Links for node pairs (nl, 2) (node indices), stiffnesses and frames from the current pose.
+
+    node_pos (nn, 3) [m], node_quat (nn, 4), node_body (nn,) body index of each node.
+    """
+    pairs = np.ascontiguousarray(pairs, np.int64).reshape(-1, 2)
+    nn = node_pos.shape[0]
+    nl = pairs.shape[0]
+    a, b = pairs[:, 0], pairs[:, 1]
+    d = node_pos[b] - node_pos[a]
+    L0 = np.linalg.norm(d, axis=1)
+    if (L0 <= 0).any():
+        raise ValueError(f"zero-length links {np.flatnonzero(L0 <= 0)[:10].tolist()}")
+    n = d / L0[:, None]
+    I = np.pi * R**4 / 4.0
+    G = E / (2.0 * (1.0 + nu))
+    e_i = np.array([_rot_inv_np(node_quat[i], v) for i, v in zip(a, n)]).reshape(nl, 3)
+    e_j = np.array([_rot_inv_np(node_quat[j], v) for j, v in zip(b, n)]).reshape(nl, 3)
+    q0 = np.array([_qmul_np(_qconj_np(node_quat[i]), node_quat[j]) for i, j in zip(a, b)]).reshape(nl, 4)
+    counts = np.bincount(pairs.ravel(), minlength=nn)
+    start = np.zeros(nn + 1, np.int64)
+    np.cumsum(counts, out=start[1:])
+    key = np.concatenate([a, b])
+    lk = np.concatenate([np.arange(nl), np.arange(nl)])
+    side = np.concatenate([np.zeros(nl, np.int64), np.ones(nl, np.int64)])
+    order = np.lexsort((lk, key))
+    area = np.pi * R**2
+    return Links(
+        bi=np.ascontiguousarray(node_body[a], np.int64),
+        bj=np.ascontiguousarray(node_body[b], np.int64),
+        L0=L0,
+        kn=E * area / L0,
+        ks=12.0 * E * I / L0**3,
+        kr=E * I / L0,
+        ktw=G * 2.0 * I / L0,
+        e_i=e_i,
+        e_j=e_j,
+        q0=q0,
+        fn_max=np.full(nl, coh_n * area),
+        fs_max=np.full(nl, coh_s * area),
+        state=np.zeros(nl, np.int64),
+        force=np.zeros((nl, 3)),
+        torque_i=np.zeros((nl, 3)),
+        torque_j=np.zeros((nl, 3)),
+        f_n=np.zeros(nl),
+        node_start=start,
+        node_link=np.ascontiguousarray(lk[order]),
+        node_side=np.ascontiguousarray(side[order]),
+        node_body=np.ascontiguousarray(node_body, np.int64),
+    )
+
+
+def _qconj_np(q):
+    return np.array([q[0], -q[1], -q[2], -q[3]])
+
+
+def _qmul_np(p, q):
+    w1, x1, y1, z1 = p
+    w2, x2, y2, z2 = q
+    return np.array([w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2, w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+                     w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2, w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2])  # fmt: skip
+
+
+def _rot_inv_np(q, v):
+    w, x, y, z = q
+    R = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                  [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                  [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])  # fmt: skip
+    return R.T @ v
+
+
+@jit
+def rotation_vector(w, x, y, z):
+    """Rotation vector (axis * angle, angle in [0, pi]) of the unit quaternion (w, x, y, z)."""
+    if w < 0.0:
+        w, x, y, z = -w, -x, -y, -z
+    s = math.sqrt(x * x + y * y + z * z)
+    if s < 1e-4:
+        # 2 atan(s/w)/s = (2/w)(1 - s^2/(3 w^2) + ...); error < 1e-17 here
+        f = 2.0 / w * (1.0 - s * s / (3.0 * w * w))
+    else:
+        f = 2.0 * math.atan2(s, w) / s
+    return f * x, f * y, f * z
+
+
+@jit
+def _rot(w, x, y, z, v0, v1, v2):
+    """v' = q v q* for q = (w, x, y, z) given as scalars (no array views in the link loop)."""
+    t0 = 2.0 * (y * v2 - z * v1)
+    t1 = 2.0 * (z * v0 - x * v2)
+    t2 = 2.0 * (x * v1 - y * v0)
+    return v0 + w * t0 + (y * t2 - z * t1), v1 + w * t1 + (z * t0 - x * t2), v2 + w * t2 + (x * t1 - y * t0)
+
+
+# Work is handed out in blocks of links with the per-link code inlined: a jit call that
+# receives the namedtuples increfs every array in them, which costs more than a link.
+BLOCK = 64
+
+
+@jit
+def _link_block(c, bodies, links):
+    """Forces of links c*BLOCK .. (c+1)*BLOCK-1; returns how many changed state this step."""
+    changed = 0
+    for l in range(c * BLOCK, min((c + 1) * BLOCK, links.bi.shape[0])):
+        st = links.state[l]
+        if st == BROKEN:
+            continue
+        b1 = links.bi[l]
+        b2 = links.bj[l]
+        dx0 = bodies.pos[b2, 0] - bodies.pos[b1, 0]
+        dx1 = bodies.pos[b2, 1] - bodies.pos[b1, 1]
+        dx2 = bodies.pos[b2, 2] - bodies.pos[b1, 2]
+        L = math.sqrt(dx0 * dx0 + dx1 * dx1 + dx2 * dx2)
+        n0, n1, n2 = dx0 / L, dx1 / L, dx2 / L
+        f_n = links.kn[l] * (L - links.L0[l])
+        if st == COHESIVE and f_n > links.fn_max[l]:
+            links.state[l] = BROKEN
+            links.f_n[l] = 0.0
+            for k in range(3):
+                links.force[l, k] = 0.0
+                links.torque_i[l, k] = 0.0
+                links.torque_j[l, k] = 0.0
+            changed += 1
+            continue
+        w1, x1, y1, z1 = bodies.quat[b1, 0], bodies.quat[b1, 1], bodies.quat[b1, 2], bodies.quat[b1, 3]
+        w2, x2, y2, z2 = bodies.quat[b2, 0], bodies.quat[b2, 1], bodies.quat[b2, 2], bodies.quat[b2, 3]
+        # shear: u_s = -L (m - (m.n) n), m = mean of the directions the nodes carry
+        a0, a1, a2 = _rot(w1, x1, y1, z1, links.e_i[l, 0], links.e_i[l, 1], links.e_i[l, 2])
+        c0, c1, c2 = _rot(w2, x2, y2, z2, links.e_j[l, 0], links.e_j[l, 1], links.e_j[l, 2])
+        m0 = 0.5 * (a0 + c0)
+        m1 = 0.5 * (a1 + c1)
+        m2 = 0.5 * (a2 + c2)
+        mn = m0 * n0 + m1 * n1 + m2 * n2
+        ks = links.ks[l]
+        fs0 = -ks * L * (m0 - mn * n0)
+        fs1 = -ks * L * (m1 - mn * n1)
+        fs2 = -ks * L * (m2 - mn * n2)
+        if st == COHESIVE and fs0 * fs0 + fs1 * fs1 + fs2 * fs2 > links.fs_max[l] * links.fs_max[l]:
+            links.state[l] = COHESION_LOST
+            st = COHESION_LOST
+            changed += 1
+        if st == COHESION_LOST:
+            f_n = min(f_n, 0.0)
+            links.f_n[l] = f_n
+            links.force[l, 0] = f_n * n0
+            links.force[l, 1] = f_n * n1
+            links.force[l, 2] = f_n * n2
+            for k in range(3):
+                links.torque_i[l, k] = 0.0
+                links.torque_j[l, k] = 0.0
+            continue
+        # relative rotation dq = (q1^* q2) q0^*, in node i's frame, then to the world frame
+        # q1^* q2
+        rw = w1 * w2 + x1 * x2 + y1 * y2 + z1 * z2
+        rx = w1 * x2 - x1 * w2 - y1 * z2 + z1 * y2
+        ry = w1 * y2 + x1 * z2 - y1 * w2 - z1 * x2
+        rz = w1 * z2 - x1 * y2 + y1 * x2 - z1 * w2
+        pw, px, py, pz = links.q0[l, 0], -links.q0[l, 1], -links.q0[l, 2], -links.q0[l, 3]
+        dw = rw * pw - rx * px - ry * py - rz * pz
+        dxq = rw * px + rx * pw + ry * pz - rz * py
+        dyq = rw * py - rx * pz + ry * pw + rz * px
+        dzq = rw * pz + rx * py - ry * px + rz * pw
+        pb0, pb1, pb2 = rotation_vector(dw, dxq, dyq, dzq)
+        p0, p1, p2 = _rot(w1, x1, y1, z1, pb0, pb1, pb2)
+        pt = p0 * n0 + p1 * n1 + p2 * n2
+        kr = links.kr[l]
+        ktw = links.ktw[l]
+        mb0 = kr * (p0 - pt * n0) + ktw * pt * n0
+        mb1 = kr * (p1 - pt * n1) + ktw * pt * n1
+        mb2 = kr * (p2 - pt * n2) + ktw * pt * n2
+        h = 0.5 * L
+        ms0 = h * (n1 * fs2 - n2 * fs1)
+        ms1 = h * (n2 * fs0 - n0 * fs2)
+        ms2 = h * (n0 * fs1 - n1 * fs0)
+        links.f_n[l] = f_n
+        links.force[l, 0] = f_n * n0 + fs0
+        links.force[l, 1] = f_n * n1 + fs1
+        links.force[l, 2] = f_n * n2 + fs2
+        links.torque_i[l, 0] = mb0 + ms0
+        links.torque_i[l, 1] = mb1 + ms1
+        links.torque_i[l, 2] = mb2 + ms2
+        links.torque_j[l, 0] = -mb0 + ms0
+        links.torque_j[l, 1] = -mb1 + ms1
+        links.torque_j[l, 2] = -mb2 + ms2
+    return changed
+
+
+@pjit
+def link_forces(bodies, links):
+    """Per-link force and torques (per-link storage, no shared writes); returns state changes."""
+    nblocks = (links.bi.shape[0] + BLOCK - 1) // BLOCK
+    changed = 0
+    for c in prange(nblocks):
+        changed += _link_block(c, bodies, links)
+    return changed
+
+
+@jit
+def load_signal(t, sig):
+    """Scalar load F(t) [N] of a signal record sig (8,).
+
+    mode sig[0]: 0 constant sig[1]; 1 linear ramp from sig[1] at t = sig[3] to sig[2] at
+    t = sig[4], then held; 2 cyclic ``F_min + F_a (1 - cos(2 pi f (t - t0)))`` with
+    F_min = sig[1], F_max = sig[2], f = sig[3], t0 = sig[4] (PHYSICS.md sec. 7), sig[1] before t0.
+    """
+    mode = int(sig[0])
+    if mode == 0:
+        return sig[1]
+    if mode == 1:
+        if t <= sig[3]:
+            return sig[1]
+        if t >= sig[4]:
+            return sig[2]
+        return sig[1] + (sig[2] - sig[1]) * (t - sig[3]) / (sig[4] - sig[3])
+    if t <= sig[4]:
+        return sig[1]
+    fa = 0.5 * (sig[2] - sig[1])
+    return sig[1] + fa * (1.0 - math.cos(2.0 * math.pi * sig[3] * (t - sig[4])))
+
+
+@jit
+def _gather_block(c, links, fext, text, cforce, ctorque):
+    """Nodes c*BLOCK .. (c+1)*BLOCK-1: sum of their links (CSR order) + contact reactions."""
+    for k in range(c * BLOCK, min((c + 1) * BLOCK, links.node_body.shape[0])):
+        b = links.node_body[k]
+        f0 = cforce[k, 0]
+        f1 = cforce[k, 1]
+        f2 = cforce[k, 2]
+        t0 = ctorque[k, 0]
+        t1 = ctorque[k, 1]
+        t2 = ctorque[k, 2]
+        for q in range(links.node_start[k], links.node_start[k + 1]):
+            l = links.node_link[q]
+            if links.node_side[q] == 0:
+                f0 += links.force[l, 0]
+                f1 += links.force[l, 1]
+                f2 += links.force[l, 2]
+                t0 += links.torque_i[l, 0]
+                t1 += links.torque_i[l, 1]
+                t2 += links.torque_i[l, 2]
+            else:
+                f0 -= links.force[l, 0]
+                f1 -= links.force[l, 1]
+                f2 -= links.force[l, 2]
+                t0 += links.torque_j[l, 0]
+                t1 += links.torque_j[l, 1]
+                t2 += links.torque_j[l, 2]
+        fext[b, 0] = f0
+        fext[b, 1] = f1
+        fext[b, 2] = f2
+        text[b, 0] = t0
+        text[b, 1] = t1
+        text[b, 2] = t2
+
+
+@pjit
+def gather_nodes(bodies, links, loads, t, cforce, ctorque):
+    """fext / text of every node = its links + contact reactions (cforce, ctorque (nn, 3)) +
+    prescribed load ``share F(t) factor[group]`` (owner-computes per node, fixed sum order)."""
+    fext = bodies.fext
+    text = bodies.text
+    F = load_signal(t, loads.signal)
+    nblocks = (links.node_body.shape[0] + BLOCK - 1) // BLOCK
+    for c in prange(nblocks):
+        _gather_block(c, links, fext, text, cforce, ctorque)
+    # prescribed loads: few nodes, serial, after the owner pass
+    for q in range(loads.node.shape[0]):
+        b = links.node_body[loads.node[q]]
+        s = F * loads.factor[loads.group[q]]
+        fext[b, 0] += s * loads.share[q, 0]
+        fext[b, 1] += s * loads.share[q, 1]
+        fext[b, 2] += s * loads.share[q, 2]
+    return F
+
+
+Loads = namedtuple(
+    "Loads",
+    [
+        "node",  # (nk,) int64 loaded node (node index, not body index)
+        "share",  # (nk, 3) [-] force on the node per unit signal (e.g. (0, 0, -1/4))
+        "group",  # (nk,) int64 group of each entry (e.g. 0 left, 1 right railhead)
+        "factor",  # (ng,) [-] signal factor of each group
+        "signal",  # (8,) signal record, see load_signal
+    ],
+)
+
+
+def no_loads() -> Loads:
+    return Loads(np.zeros(0, np.int64), np.zeros((0, 3)), np.zeros(0, np.int64), np.ones(1), np.zeros(8))

@@ -1,0 +1,104 @@
+"""Complete-state checkpoints, written atomically (temporary file, fsync, rename).
+
+Restarting from a checkpoint continues bit-identically: every evolving array is stored,
+including the Verlet list, contact histories, reference positions and the time step.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+from .. import __version__
+from ..dem.state import Bodies, Pairs, Spheres, Walls
+from . import schema as S
+
+
+class CheckpointError(RuntimeError):
+    pass
+
+
+def _write_tuple(group: h5py.Group, nt) -> None:
+    for name in nt._fields:
+        group.create_dataset(name, data=getattr(nt, name))
+
+
+def _read_tuple(group: h5py.Group, cls):
+    return cls(**{name: np.ascontiguousarray(group[name][()]) for name in cls._fields})
+
+
+def save_checkpoint(path: Path, scene, config_json: str, phase: str, stage: str, rng_state=None, extra=None) -> None:
+    """Write ``scene`` (an engine.Scene) and metadata to ``path`` atomically.
+
+    extra: {group: {name: array}} for subsystems that keep their own state.
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp")
+    with h5py.File(tmp, "w") as f:
+        f.attrs[S.SCHEMA_VERSION_ATTR] = S.SCHEMA_VERSION
+        f.attrs[S.KIND_ATTR] = "checkpoint"
+        f.attrs[S.SOFTWARE_ATTR] = f"sleeperstudy {__version__}"
+        f.create_group(S.CONFIG).attrs[S.JSON_ATTR] = config_json
+        meta = f.create_group(S.META)
+        meta.attrs[S.PHASE_ATTR] = phase
+        meta.attrs[S.STAGE_ATTR] = stage
+        meta.attrs[S.RNG_ATTR] = json.dumps(rng_state) if rng_state is not None else ""
+        _write_tuple(f.create_group(S.BODIES), scene.bodies)
+        _write_tuple(f.create_group(S.SPHERES), scene.spheres)
+        _write_tuple(f.create_group(S.WALLS), scene.walls)
+        _write_tuple(f.create_group(S.PAIRS), scene.pairs)
+        g = f.create_group(S.SCENE)
+        for name in S.SCENE_ARRAYS:
+            g.create_dataset(name, data=getattr(scene, name))
+        eg = f.create_group(S.EXTRA)
+        for gname, arrays in (extra or {}).items():
+            sub = eg.create_group(gname)
+            for name, arr in arrays.items():
+                sub.create_dataset(name, data=arr)
+        f.flush()
+        os.fsync(f.id.get_vfd_handle())
+    os.replace(tmp, path)
+
+
+def load_checkpoint(path: Path):
+    """Return (scene, meta) where meta has config_json, phase, stage, rng_state, extra."""
+    from ..scene.engine import Scene
+
+    path = Path(path)
+    if not path.exists():
+        raise CheckpointError(f"checkpoint: {path} does not exist")
+    try:
+        f = h5py.File(path, "r")
+    except OSError as e:
+        raise CheckpointError(f"checkpoint: {path} is not a readable HDF5 file ({e})") from None
+    with f:
+        version = f.attrs.get(S.SCHEMA_VERSION_ATTR)
+        if f.attrs.get(S.KIND_ATTR) != "checkpoint" or version is None:
+            raise CheckpointError(f"checkpoint: {path} is not a sleeperstudy checkpoint")
+        if int(version) != S.SCHEMA_VERSION:
+            raise CheckpointError(f"checkpoint: {path} has schema version {version}; this version reads {S.SCHEMA_VERSION}")
+        scene = Scene(
+            bodies=_read_tuple(f[S.BODIES], Bodies),
+            spheres=_read_tuple(f[S.SPHERES], Spheres),
+            walls=_read_tuple(f[S.WALLS], Walls),
+            pairs=_read_tuple(f[S.PAIRS], Pairs),
+            mats=f[S.SCENE]["mats"][()],
+            params=f[S.SCENE]["params"][()],
+        )
+        for name in S.SCENE_ARRAYS[2:]:
+            setattr(scene, name, np.ascontiguousarray(f[S.SCENE][name][()]))
+        rng = f[S.META].attrs[S.RNG_ATTR]
+        extra = {g: {n: f[S.EXTRA][g][n][()] for n in f[S.EXTRA][g]} for g in f[S.EXTRA]}
+        meta = dict(
+            config_json=str(f[S.CONFIG].attrs[S.JSON_ATTR]),
+            phase=str(f[S.META].attrs[S.PHASE_ATTR]),
+            stage=str(f[S.META].attrs[S.STAGE_ATTR]),
+            rng_state=json.loads(rng) if rng else None,
+            extra=extra,
+        )
+    return scene, meta

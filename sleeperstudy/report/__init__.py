@@ -1,0 +1,85 @@
+"""Study report: NetCDF of every finished run, PNG figures (thesis figs. 28-39), Markdown tables.
+
+Entry point :func:`make_report`; heavy imports (xarray, matplotlib) happen inside it.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+
+def _clean(obj: Any) -> Any:
+    if isinstance(obj, dict):
+        return {k: _clean(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_clean(v) for v in obj]
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    return obj
+
+
+def make_report(ds: Any, out: Path | str, title: str = "sleeperstudy report") -> dict[str, Any]:
+    """Write ``results.nc``, the figures and ``summary.md`` (+ ``summary.json``) into ``out``.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        From :func:`sleeperstudy.io.netcdf.build_dataset`.
+    out : path
+        Output folder (created).
+
+    Returns
+    -------
+    dict
+        Paths written and the key numbers (JSON-able, NaN as ``None``).
+    """
+    from ..io.netcdf import roundtrip_problems, write_netcdf
+    from . import figures as fg
+    from .cases import amplitude, cases, reference, repeatability
+    from .summary import bed_statistics, case_numbers, markdown
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    nc = write_netcdf(ds, out / "results.nc")
+    problems = roundtrip_problems(ds, nc)
+    if problems:
+        raise RuntimeError("NetCDF round trip failed: " + "; ".join(problems[:5]))
+    all_cases = cases(ds)
+    ref = reference(all_cases)
+    beds = repeatability(all_cases)
+    amps = amplitude(all_cases)
+    rx = float(ds.attrs["railhead_x_m"]) if "railhead_x_m" in ds.attrs else None
+    files = [
+        fg.contacts_time(ref, out),
+        fg.deflection(ref, out, 0, rx),
+        fg.deflection(ref, out, 1, rx),
+        fg.settlement(ref, out),
+        fg.pressure(ref, out, 0, rx),
+        fg.pressure(ref, out, 1, rx),
+        fg.group_contacts_time(beds, out),
+        fg.group_contacts_extremes(beds, out, 35, [f"bed {c.seed}" for c in beds], "contacts for the beds"),
+        fg.group_settlement(beds, out, 36, [f"bed {c.seed}" for c in beds], "railhead settlement for the beds"),
+        fg.group_contacts_extremes(amps, out, 37, [f"{c.fmax / 1e3:g} kN" for c in amps], "contacts per F_max"),
+        fg.group_settlement(amps, out, 38, [f"{c.fmax / 1e3:g} kN" for c in amps], "settlement per F_max"),
+        fg.amplitude_pressure(amps, out, rx),
+        fg.bed_table_chart(beds, out),
+    ]
+    names = [f.name for f in files]
+    md = markdown(title, dict(ds.attrs), all_cases, beds, amps, names)
+    (out / "summary.md").write_text(md, encoding="utf-8")
+    result = {
+        "netcdf": str(nc),
+        "summary": str(out / "summary.md"),
+        "figures": [str(f) for f in files],
+        "reference": ref.label,
+        "repeatability_beds": [c.seed for c in beds],
+        "amplitudes_kN": [c.fmax / 1e3 for c in amps],
+        "runs": {c.label: case_numbers(c) for c in all_cases},
+        "bed_statistics": bed_statistics(beds),
+    }
+    result = _clean(result)
+    (out / "summary.json").write_text(json.dumps(result, indent=2), encoding="utf-8")
+    return result

@@ -1,0 +1,215 @@
+"""PNG figures mirroring the thesis's figures 28-39 (and table 7 as a chart), matplotlib Agg.
+
+Each function takes cases (see :mod:`.cases`) and the output folder and returns the file.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from .cases import Case, extremes, station_axis  # noqa: E402
+from .summary import THESIS_TABLE7  # noqa: E402
+
+DPI = 120
+
+
+def _save(fig, out: Path, name: str) -> Path:
+    path = Path(out) / name
+    fig.tight_layout()
+    fig.savefig(path, dpi=DPI)
+    plt.close(fig)
+    return path
+
+
+def _greys(n: int) -> list:
+    """Light grey (first cycle) to black (last): the thesis's 'increasing darkness'."""
+    return [plt.cm.Greys(0.3 + 0.7 * i / max(n - 1, 1)) for i in range(n)]
+
+
+def _railheads(ax, railhead_x: float | None) -> None:
+    if railhead_x is None:
+        return
+    for x in (-railhead_x, railhead_x):
+        ax.axvline(x, color="red", ls="--", lw=1)
+
+
+def contacts_time(case: Case, out: Path) -> Path:
+    """Figure 28: sleeper-ballast contacts over time."""
+    fig, ax = plt.subplots(figsize=(7, 3.5))
+    t, n = case.data["time"].values, case.data["contacts"].values
+    ax.plot(t, n, lw=1, color="k")
+    ax.set(xlabel="time since start of cyclic loading [s]", ylabel="sleeper-ballast contacts [-]")
+    ax.set_title(f"Fig. 28: contacts at the sleeper-ballast interface ({case.label})", fontsize=9)
+    ax.grid(alpha=0.3)
+    return _save(fig, out, "fig28_contacts_time.png")
+
+
+def deflection(case: Case, out: Path, level: int, railhead_x: float | None) -> Path:
+    """Figures 29 (level 0, minima) and 30 (level 1, maxima): sleeper bottom profile per cycle."""
+    x = station_axis(case.data, "x", "deflection_x")
+    cycles, z = extremes(case.data, "deflection_z", level)
+    _, z_all = extremes(case.data, "deflection_z", 0)
+    z0 = float(np.nanmean(z_all[0])) if len(z_all) else 0.0
+    fig, ax = plt.subplots(figsize=(7, 3.5))
+    for colour, k, prof in zip(_greys(len(cycles)), cycles, z):
+        ax.plot(
+            x, 1e3 * (prof - z0), color=colour, lw=1.2, label=f"cycle {k + 1}" if k in (cycles[0], cycles[-1]) else None
+        )
+    _railheads(ax, railhead_x)
+    what = "minimum" if level == 0 else "maximum"
+    fig_no = 29 if level == 0 else 30
+    ax.set(xlabel="x along the sleeper [m]", ylabel="sleeper bottom displacement [mm]")
+    ax.set_title(f"Fig. {fig_no}: sleeper deflection at {what} load, every cycle ({case.label})", fontsize=9)
+    ax.legend(fontsize=7)
+    ax.grid(alpha=0.3)
+    return _save(fig, out, f"fig{fig_no}_deflection_{what[:3]}.png")
+
+
+def settlement(case: Case, out: Path) -> Path:
+    """Figure 31: settlement under both railheads at every load extreme."""
+    fig, ax = plt.subplots(figsize=(7, 3.5))
+    t = case.data["sample_time"].values.ravel()
+    order = np.argsort(t)
+    for name, ls in (("settlement_left", "-"), ("settlement_right", ":")):
+        s = case.data[name].values.ravel()
+        keep = np.isfinite(t[order]) & np.isfinite(s[order])
+        ax.plot(
+            t[order][keep], 1e3 * s[order][keep], ls=ls, color="k", marker=".", label=name.split("_")[1] + " railhead"
+        )
+    ax.set(xlabel="time since start of cyclic loading [s]", ylabel="settlement [mm]")
+    ax.set_title(f"Fig. 31: sleeper settlement during the load cycles ({case.label})", fontsize=9)
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    return _save(fig, out, "fig31_settlement.png")
+
+
+def pressure(case: Case, out: Path, level: int, railhead_x: float | None) -> Path:
+    """Figures 32 (minima) and 33 (maxima): pressure in bins along the sleeper, every cycle."""
+    xb = station_axis(case.data, "bin", "pressure_x")
+    cycles, p = extremes(case.data, "pressure", level)
+    width = float(np.nanmin(np.diff(xb))) if len(xb) > 1 else 0.2
+    fig, ax = plt.subplots(figsize=(7, 3.5))
+    for colour, k, prof in zip(_greys(len(cycles)), cycles, p):
+        ax.step(
+            xb,
+            prof / 1e3,
+            where="mid",
+            color=colour,
+            lw=1.2,
+            label=f"cycle {k + 1}" if k in (cycles[0], cycles[-1]) else None,
+        )
+    _railheads(ax, railhead_x)
+    what = "minimum" if level == 0 else "maximum"
+    fig_no = 32 if level == 0 else 33
+    ax.set(xlabel=f"x along the sleeper [m] (bins of {width:.2f} m)", ylabel="pressure [kPa]")
+    ax.set_title(f"Fig. {fig_no}: pressure along the sleeper at {what} load, every cycle ({case.label})", fontsize=9)
+    ax.legend(fontsize=7)
+    ax.grid(alpha=0.3)
+    return _save(fig, out, f"fig{fig_no}_pressure_{what[:3]}.png")
+
+
+def _colours(n: int) -> list:
+    return [plt.cm.viridis(i / max(n - 1, 1)) for i in range(n)]
+
+
+def group_contacts_time(group: list[Case], out: Path) -> Path:
+    """Figure 34: contacts over time for every bed."""
+    fig, ax = plt.subplots(figsize=(7, 3.5))
+    for colour, case in zip(_colours(len(group)), group):
+        ax.plot(case.data["time"].values, case.data["contacts"].values, lw=0.9, color=colour, label=f"bed {case.seed}")
+    ax.set(xlabel="time since start of cyclic loading [s]", ylabel="sleeper-ballast contacts [-]")
+    ax.set_title(f"Fig. 34: contacts for different beds ({group[0].fmax / 1e3:g} kN)", fontsize=9)
+    ax.legend(fontsize=7, ncol=3)
+    ax.grid(alpha=0.3)
+    return _save(fig, out, "fig34_beds_contacts_time.png")
+
+
+def _extreme_lines(ax, group: list[Case], name: str, labels: list[str], scale: float = 1.0) -> None:
+    for colour, case, label in zip(_colours(len(group)), group, labels):
+        for level, ls in ((1, "-"), (0, ":")):
+            k, v = extremes(case.data, name, level)
+            ax.plot(
+                k + (0.5 if level else 0.0) + 1,
+                scale * v,
+                ls=ls,
+                color=colour,
+                marker=".",
+                label=label if level else None,
+            )
+
+
+def group_contacts_extremes(group: list[Case], out: Path, fig_no: int, labels: list[str], title: str) -> Path:
+    """Figures 35 (beds) and 37 (amplitudes): contacts at maximum (solid) and minimum (dotted) load."""
+    fig, ax = plt.subplots(figsize=(7, 3.5))
+    _extreme_lines(ax, group, "sample_contacts", labels)
+    ax.set(xlabel="load cycle [-]", ylabel="sleeper-ballast contacts [-]")
+    ax.set_title(f"Fig. {fig_no}: {title}; solid at maximum, dotted at minimum load", fontsize=9)
+    ax.legend(fontsize=7, ncol=3)
+    ax.grid(alpha=0.3)
+    name = "fig35_beds_contacts_extremes.png" if fig_no == 35 else "fig37_amplitude_contacts.png"
+    return _save(fig, out, name)
+
+
+def group_settlement(group: list[Case], out: Path, fig_no: int, labels: list[str], title: str) -> Path:
+    """Figures 36 (beds) and 38 (amplitudes): left (solid) and right (dotted) railhead settlement."""
+    fig, ax = plt.subplots(figsize=(7, 3.5))
+    for colour, case, label in zip(_colours(len(group)), group, labels):
+        t = case.data["sample_time"].values.ravel()
+        order = np.argsort(t)
+        for name, ls in (("settlement_left", "-"), ("settlement_right", ":")):
+            s = case.data[name].values.ravel()[order]
+            keep = np.isfinite(s) & np.isfinite(t[order])
+            ax.plot(t[order][keep], 1e3 * s[keep], ls=ls, color=colour, label=label if ls == "-" else None)
+    ax.set(xlabel="time since start of cyclic loading [s]", ylabel="settlement [mm]")
+    ax.set_title(f"Fig. {fig_no}: {title}; solid left, dotted right railhead", fontsize=9)
+    ax.legend(fontsize=7, ncol=3)
+    ax.grid(alpha=0.3)
+    name = "fig36_beds_settlement.png" if fig_no == 36 else "fig38_amplitude_settlement.png"
+    return _save(fig, out, name)
+
+
+def amplitude_pressure(group: list[Case], out: Path, railhead_x: float | None) -> Path:
+    """Figure 39: pressure at the maximum load of the last cycle, one line per F_max."""
+    fig, ax = plt.subplots(figsize=(7, 3.5))
+    for colour, case in zip(_colours(len(group)), group):
+        xb = station_axis(case.data, "bin", "pressure_x")
+        k, p = extremes(case.data, "pressure", 1)
+        if len(k):
+            ax.step(
+                xb, p[-1] / 1e3, where="mid", color=colour, lw=1.4, label=f"{case.fmax / 1e3:g} kN (cycle {k[-1] + 1})"
+            )
+    _railheads(ax, railhead_x)
+    ax.set(xlabel="x along the sleeper [m]", ylabel="pressure [kPa]")
+    ax.set_title("Fig. 39: pressure at the maximum load of the last cycle", fontsize=9)
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    return _save(fig, out, "fig39_amplitude_pressure.png")
+
+
+def bed_table_chart(group: list[Case], out: Path) -> Path:
+    """Table 7 as a chart: bed mass, height, clump count and porosity per bed, thesis range shaded."""
+    quantities = (
+        ("bed_mass", "mass [kg]", 1.0, "mass_kg"),
+        ("bed_height", "height [mm]", 1e3, "height_mm"),
+        ("bed_clumps", "clumps [-]", 1.0, "clumps"),
+        ("bed_porosity", "porosity [-]", 1.0, "porosity"),
+    )
+    fig, axes = plt.subplots(1, 4, figsize=(10, 2.8))
+    seeds = [c.seed for c in group]
+    for ax, (name, label, scale, thesis_key) in zip(axes, quantities):
+        values = [scale * c.bed_value(name) for c in group]
+        ax.plot(seeds, values, "o", color="k", label="this study")
+        ref = [row[thesis_key] for row in THESIS_TABLE7]
+        ax.axhspan(min(ref), max(ref), color="tab:orange", alpha=0.3, label="thesis table 7")
+        ax.set(xlabel="bed seed", title=label)
+        ax.tick_params(labelsize=7)
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=7)
+    fig.suptitle("Table 7: bed properties after preparation", fontsize=9)
+    return _save(fig, out, "table7_beds.png")

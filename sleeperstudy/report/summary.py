@@ -1,0 +1,208 @@
+"""Tables and statistics of a study report (Markdown), next to the thesis's numbers.
+
+Bed-to-bed statistics (issue 7, statistical side): for a quantity measured on n beds,
+mean, sample standard deviation s (ddof = 1), standard error s / sqrt(n) and the 95 %
+confidence interval of the mean, mean +- t_{0.975, n-1} s / sqrt(n) (Student t).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from .cases import Case, extremes
+
+# Thesis table 7 (bed mass [kg], height [mm], clumps [-], porosity [-])
+THESIS_TABLE7 = [
+    {"bed": 1, "mass_kg": 1476, "height_mm": 294.5, "clumps": 8979, "porosity": 0.4043},
+    {"bed": 2, "mass_kg": 1479, "height_mm": 294.5, "clumps": 8999, "porosity": 0.4013},
+    {"bed": 3, "mass_kg": 1479, "height_mm": 294.3, "clumps": 8998, "porosity": 0.4015},
+    {"bed": 4, "mass_kg": 1482, "height_mm": 295.5, "clumps": 9012, "porosity": 0.4014},
+    {"bed": 5, "mass_kg": 1478, "height_mm": 295.4, "clumps": 8991, "porosity": 0.4033},
+    {"bed": 6, "mass_kg": 1478, "height_mm": 295.6, "clumps": 8994, "porosity": 0.4019},
+]
+THESIS_CONTACTS = {"min": 30, "max": 70}  # about, at 5 and 40 kN (thesis sec. 4.1.1)
+THESIS_FORCE_BALANCE = {"contact_kN": 84.01, "applied_kN": 80.73, "offset_percent": 4.06}
+
+# two-sided 95 % Student t quantiles t_{0.975, df}, df = 1..30 (beyond: normal 1.96)
+_T975 = (
+    12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160, 2.145, 2.131,
+    2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056, 2.052, 2.048, 2.045, 2.042,
+)  # fmt: skip
+
+
+def t975(df: int) -> float:
+    """Two-sided 95 % Student t quantile for ``df`` degrees of freedom."""
+    if df < 1:
+        return float("nan")
+    return _T975[df - 1] if df <= len(_T975) else 1.96
+
+
+def describe(values: list[float] | np.ndarray) -> dict[str, float]:
+    """n, mean, std (ddof 1), standard error and 95 % interval of the mean of the finite ``values``."""
+    v = np.asarray(values, dtype=float)
+    v = v[np.isfinite(v)]
+    n = int(v.size)
+    if n == 0:
+        return {"n": 0, "mean": math.nan, "std": math.nan, "se": math.nan, "ci95_low": math.nan, "ci95_high": math.nan}
+    mean = float(v.mean())
+    std = float(v.std(ddof=1)) if n > 1 else math.nan
+    se = std / math.sqrt(n) if n > 1 else math.nan
+    half = t975(n - 1) * se if n > 1 else math.nan
+    return {"n": n, "mean": mean, "std": std, "se": se, "ci95_low": mean - half, "ci95_high": mean + half}
+
+
+def case_numbers(case: Case) -> dict[str, float]:
+    """Key outputs of one load run (SI units)."""
+    out: dict[str, float] = {}
+    for level, tag in ((0, "min"), (1, "max")):
+        _, n = extremes(case.data, "sample_contacts", level)
+        out[f"contacts_{tag}_first"] = float(n[0]) if len(n) else math.nan
+        out[f"contacts_{tag}_last"] = float(n[-1]) if len(n) else math.nan
+        out[f"contacts_{tag}_mean"] = float(np.mean(n)) if len(n) else math.nan
+    _, fc = extremes(case.data, "force_contacts", 1)
+    _, fa = extremes(case.data, "force_applied", 1)
+    out["force_contacts_peak"] = float(fc[-1]) if len(fc) else math.nan
+    out["force_applied_peak"] = float(fa[-1]) if len(fa) else math.nan
+    out["force_balance_peak"] = (out["force_contacts_peak"] - out["force_applied_peak"]) / out["force_applied_peak"]
+    out["force_balance_mean_abs"] = float(np.mean(np.abs((fc - fa) / fa))) if len(fc) else math.nan
+    for side in ("left", "right"):
+        _, s = extremes(case.data, f"settlement_{side}", 0)
+        out[f"settlement_{side}_final"] = float(s[-1]) if len(s) else math.nan
+    _, area = extremes(case.data, "contact_area_fraction", 1)
+    out["contact_area_fraction_max_last"] = float(area[-1]) if len(area) else math.nan
+    for name in ("mass", "height", "clumps", "porosity", "porosity_interior", "coordination"):
+        out[f"bed_{name}"] = case.bed_value(f"bed_{name}")
+    if "wall_time" in case.data:
+        out["wall_time"] = float(case.data["wall_time"].values)
+    return out
+
+
+STAT_QUANTITIES = (
+    ("settlement_left_final", "settlement, left railhead, after the last cycle", "mm", 1e3),
+    ("settlement_right_final", "settlement, right railhead, after the last cycle", "mm", 1e3),
+    ("contacts_max_last", "contacts at maximum load, last cycle", "-", 1.0),
+    ("contacts_min_last", "contacts at minimum load, last cycle", "-", 1.0),
+    ("force_balance_peak", "force-balance offset at the last peak", "%", 100.0),
+    ("bed_porosity", "bed porosity (whole bed)", "-", 1.0),
+    ("bed_porosity_interior", "bed porosity (interior box)", "-", 1.0),
+    ("bed_mass", "bed mass", "kg", 1.0),
+    ("bed_height", "bed height", "mm", 1e3),
+    ("bed_clumps", "clump count", "-", 1.0),
+)
+
+
+def bed_statistics(group: list[Case]) -> dict[str, dict[str, float]]:
+    """Bed-to-bed statistics of the key outputs over the repeatability group (display units)."""
+    numbers = [case_numbers(c) for c in group]
+    out = {}
+    for key, _, _, scale in STAT_QUANTITIES:
+        out[key] = describe([scale * n[key] for n in numbers])
+    return out
+
+
+def _f(value: float, digits: int = 4) -> str:
+    return "n/a" if value is None or not math.isfinite(value) else f"{value:.{digits}g}"
+
+
+def _table(header: list[str], rows: list[list[str]]) -> list[str]:
+    lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
+    lines += ["| " + " | ".join(r) + " |" for r in rows]
+    return lines
+
+
+def markdown(
+    title: str, attrs: dict[str, Any], all_cases: list[Case], beds: list[Case], amps: list[Case], figures: list[str]
+) -> str:
+    """The report's Markdown summary."""
+    preset = attrs.get("preset", "?")
+    lines = [f"# {title}", ""]
+    if attrs.get("description"):
+        lines += [attrs["description"], ""]
+    lines += [
+        f"Preset `{preset}`, {len(all_cases)} finished load run(s) on {len({c.seed for c in all_cases})} bed(s), "
+        f"F_min {float(attrs.get('fmin_N', float('nan'))) / 1e3:g} kN per railhead.",
+        "",
+    ]
+    if preset != "thesis":
+        lines += [
+            f"> The thesis columns are for the thesis scale; preset `{preset}` is coarser and softer, "
+            "so only the trends, not the values, are comparable.",
+            "",
+        ]
+    lines += ["## Bed properties after preparation (thesis table 7)", ""]
+    rows = [
+        [f"bed {c.seed}", _f(c.bed_value("bed_mass")), _f(1e3 * c.bed_value("bed_height")),
+         _f(c.bed_value("bed_clumps"), 6), _f(c.bed_value("bed_porosity")), _f(c.bed_value("bed_porosity_interior")),
+         _f(c.bed_value("bed_coordination"))]
+        for c in beds
+    ]  # fmt: skip
+    rows += [
+        [f"thesis bed {r['bed']}", f"{r['mass_kg']}", f"{r['height_mm']}", f"{r['clumps']}", f"{r['porosity']}", "", ""]
+        for r in THESIS_TABLE7
+    ]
+    header = [
+        "bed",
+        "mass [kg]",
+        "height [mm]",
+        "clumps [-]",
+        "porosity [-]",
+        "interior porosity [-]",
+        "contacts/clump",
+    ]
+    lines += _table(header, rows) + [""]
+
+    lines += ["## Contacts at minimum and maximum load", ""]
+    rows = []
+    for c in all_cases:
+        n = case_numbers(c)
+        rows.append([c.label, _f(n["contacts_min_first"]), _f(n["contacts_min_last"]), _f(n["contacts_max_first"]),
+                     _f(n["contacts_max_last"]), _f(n["contacts_max_mean"])])  # fmt: skip
+    lines += _table(["run", "min, first", "min, last", "max, first", "max, last", "max, mean"], rows)
+    lines += [
+        "",
+        f"Thesis (bed 1, 40 kN): about {THESIS_CONTACTS['min']} at 5 kN, {THESIS_CONTACTS['max']} at 40 kN.",
+        "",
+    ]
+
+    lines += ["## Force balance at peak load", ""]
+    rows = []
+    for c in all_cases:
+        n = case_numbers(c)
+        rows.append([c.label, _f(n["force_contacts_peak"] / 1e3), _f(n["force_applied_peak"] / 1e3),
+                     _f(100 * n["force_balance_peak"], 3), _f(100 * n["force_balance_mean_abs"], 3)])  # fmt: skip
+    lines += _table(["run", "contact forces [kN]", "loads + weight [kN]", "offset [%]", "mean abs offset [%]"], rows)
+    fb = THESIS_FORCE_BALANCE
+    lines += ["", f"Thesis: {fb['contact_kN']} kN against {fb['applied_kN']} kN ({fb['offset_percent']} %).", ""]
+
+    lines += ["## Settlement after the last cycle (at minimum load)", ""]
+    rows = []
+    for c in all_cases:
+        n = case_numbers(c)
+        rows.append([c.label, _f(1e3 * n["settlement_left_final"]), _f(1e3 * n["settlement_right_final"]),
+                     _f(n.get("wall_time", math.nan))])  # fmt: skip
+    lines += _table(["run", "left [mm]", "right [mm]", "load-phase wall time [s]"], rows) + [""]
+
+    if beds:
+        lines += [f"## Bed-to-bed scatter ({len(beds)} bed(s) at {beds[0].fmax / 1e3:g} kN)", ""]
+        stats = bed_statistics(beds)
+        rows = []
+        for key, label, unit, _ in STAT_QUANTITIES:
+            s = stats[key]
+            rows.append([label, unit, str(s["n"]), _f(s["mean"]), _f(s["std"]), _f(s["se"]),
+                         f"[{_f(s['ci95_low'])}, {_f(s['ci95_high'])}]"])  # fmt: skip
+        lines += _table(["quantity", "unit", "n", "mean", "std", "std. error", "95 % interval of the mean"], rows)
+        lines += ["", "Standard error s/sqrt(n); interval mean +- t(0.975, n-1) s/sqrt(n). "
+                  "The error of the mean falls as 1/sqrt(n): four times the beds halve it.", ""]  # fmt: skip
+    if len(amps) > 1:
+        lines += [f"## Loading amplitude (bed {amps[0].seed})", ""]
+        rows = []
+        for c in amps:
+            n = case_numbers(c)
+            rows.append([f"{c.fmax / 1e3:g}", _f(n["contacts_max_last"]), _f(n["contacts_min_last"]),
+                         _f(1e3 * n["settlement_left_final"]), _f(1e3 * n["settlement_right_final"])])  # fmt: skip
+        lines += _table(["F_max [kN]", "contacts at max", "contacts at min", "left [mm]", "right [mm]"], rows) + [""]
+    lines += ["## Figures", ""] + [f"- ![{f}]({f})" for f in figures] + [""]
+    return "\n".join(lines)

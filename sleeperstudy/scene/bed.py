@@ -1,0 +1,253 @@
+"""Ballast bed preparation (PHYSICS.md sec. 7, phases 1-2): rainfall, settling, floor
+vibration, material update, plate compaction with trimming, final relaxation."""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ..config.models import RunConfig
+from ..io import schema as S
+from ..io.checkpoint import save_checkpoint
+from ..io.timeseries import write_summary
+from ..dem._jit import set_threads
+from ..dem.contact_law import damping_ratio_from_restitution
+from . import engine
+from .assemble import box_walls, clumps_from_template, make_walls
+from .bed_stats import bed_statistics
+from .clump import thesis_template
+from .edit import remove_bodies, set_material
+from .protocol import Job, substeps
+from .rainfall import rain_clumps
+
+BALLAST, STEEL = 0, 1
+FLOOR, PLATE = 0, 5
+
+
+def template_for(cfg: RunConfig):
+    return thesis_template(cfg.ballast.rho, cfg.clump.scale, cfg.clump.radii)
+
+
+def clump_count(cfg: RunConfig) -> int:
+    """N = ceil(overfill * solid_fraction * L * W * H_target / V_clump): enough clumps that
+    the compacted bed overfills the target height before trimming."""
+    tpl = template_for(cfg)
+    v_clump = float((4.0 / 3.0 * np.pi * tpl.radii**3).sum())
+    r = cfg.rainfall
+    return math.ceil(r.overfill * r.solid_fraction * cfg.box.length * cfg.box.width * r.target_height / v_clump)
+
+
+def build_rainfall(cfg: RunConfig, rng: np.random.Generator) -> engine.Scene:
+    tpl = template_for(cfg)
+    L, W = cfg.box.length, cfg.box.width
+    centres, quats = rain_clumps(tpl, clump_count(cfg), (-L / 2, -W / 2, 0.0), (L / 2, W / 2, cfg.rainfall.height), rng)
+    bodies, spheres = clumps_from_template(tpl, centres, quats, mat=BALLAST)
+    b = cfg.ballast
+    s = cfg.box.material
+    mats = np.array([[cfg.rainfall.E, b.nu, cfg.rainfall.mu, b.rho], [s.E, s.nu, s.mu, s.rho]])
+    wall_specs = box_walls(L, W, cfg.box.wall_height, mat=STEEL)
+    wall_specs.append(dict(point=(0, 0, cfg.box.wall_height), normal=(0, 0, -1), u=(1, 0, 0),
+                           half=(L / 2 + 0.05, W / 2 + 0.05), mat=STEEL, active=0))  # fmt: skip
+    walls = make_walls(wall_specs, spheres.radius.size)
+    n = cfg.numerics
+    params = engine.make_params(
+        damping=n.damping, xi=damping_ratio_from_restitution(n.restitution), gravity=(0.0, 0.0, -cfg.gravity),
+        skin=n.skin * float(tpl.radii.min()), max_overlap=n.max_overlap, v_limit=n.v_limit,
+    )  # fmt: skip
+    return engine.new_scene(bodies, spheres, walls, mats, params, safety=n.dt_safety, dt_fixed=n.dt_fixed)
+
+
+def _kinetic_per_clump(scene) -> float:
+    d = engine.diagnose(scene)
+    return d.kinetic / max(1, scene.bodies.mass.size)
+
+
+def _plate_stress(scene, cfg) -> float:
+    return float(scene.walls.force[PLATE, 2]) / (cfg.box.length * cfg.box.width)
+
+
+def _columns(cfg):
+    def cols(s):
+        return dict(plate_stress=_plate_stress(s, cfg), plate_z=float(s.walls.pos[PLATE, 2]),
+                    floor_force=float(-s.walls.force[FLOOR, 2]))  # fmt: skip
+
+    return cols
+
+
+def stages_for(cfg: RunConfig):
+    chunk = cfg.numerics.chunk_steps
+    r = cfg.rainfall
+    c = cfg.compaction
+
+    def rainfall(job: Job, ctl):
+        rng = np.random.default_rng(cfg.seed)
+        job.scene = build_rainfall(cfg, rng)
+        job.rng_state = rng.bit_generator.state
+        job.record(**_columns(cfg)(job.scene))
+
+    def settle(job: Job, ctl):
+        ctl["warmup"] = ctl.get("warmup", 0.05)
+
+        def settled(s):
+            return s.time > ctl["warmup"] and _kinetic_per_clump(s) < r.settle_ke_per_clump
+
+        job.advance(ctl, duration=r.settle_max_time, until=settled, chunk=chunk, columns=_columns(cfg))
+        ctl["settled_ke_per_clump"] = _kinetic_per_clump(job.scene)
+
+    def vibration(job: Job, ctl):
+        period = 1.0 / r.vib_frequency
+        burst = max(1, round(r.vib_burst_time / period)) * period  # whole periods: the floor ends at z = 0
+        w = job.scene.walls
+
+        def start_burst():
+            w.mode[FLOOR] = 2
+            w.par[FLOOR, 3:6] = (0.0, 0.0, r.vib_amplitude)
+            w.par[FLOOR, 6] = r.vib_frequency
+            w.par[FLOOR, 7] = job.scene.time
+
+        def run_burst():
+            job.advance(ctl, duration=burst, chunk=min(chunk, 200), columns=_columns(cfg), sample_every=0.002)
+            w.mode[FLOOR] = 0
+
+        def relax():
+            job.advance(ctl, duration=r.vib_relax, chunk=chunk, columns=_columns(cfg))
+
+        steps = []
+        for _ in range(r.vib_bursts):
+            steps += [start_burst, run_burst, relax]
+        substeps(ctl, steps)
+
+    def material(job: Job, ctl):
+        def update():
+            set_material(job.scene, BALLAST, E=cfg.ballast.E, mu=cfg.ballast.mu)
+
+        substeps(ctl, [update, lambda: job.advance(ctl, duration=c.relax_material, chunk=chunk, columns=_columns(cfg))])
+
+    def compaction(job: Job, ctl):
+        sc = job.scene
+        w = sc.walls
+
+        def insert():
+            z0 = float((sc.spheres.pos[:, 2] + sc.spheres.radius).max()) + c.plate_gap
+            w.p0[PLATE] = (0.0, 0.0, z0)
+            w.par[PLATE, 0:3] = (0.0, 0.0, -c.plate_speed)
+            w.par[PLATE, 7] = sc.time
+            w.mode[PLATE] = 1
+            w.active[PLATE] = 1
+            ctl.update(z_start=z0, cycle=0, down=True, peak=[])
+
+        def cycles():
+            if c.cycles == 0:
+                return
+            # the plate moves at most ~0.02 mm between stress checks
+            step_chunk = max(10, min(chunk, int(2e-5 / (c.plate_speed * sc.params[0]))))
+
+            def control(s, ctl):
+                z = float(s.walls.pos[PLATE, 2])
+                if ctl["down"] and _plate_stress(s, cfg) >= c.plate_stress:
+                    ctl["peak"].append([s.time, z, _plate_stress(s, cfg)])
+                    _move_plate(s, z, +c.plate_speed)
+                    ctl["down"] = False
+                elif not ctl["down"] and z >= ctl["z_start"]:
+                    ctl["cycle"] += 1
+                    if ctl["cycle"] >= c.cycles:
+                        return True
+                    _move_plate(s, z, -c.plate_speed)
+                    ctl["down"] = True
+                return False
+
+            job.advance(ctl, duration=1e9, chunk=step_chunk, on_chunk=control, columns=_columns(cfg), sample_every=0.005)
+
+        def withdraw():
+            w.active[PLATE] = 0
+            w.mode[PLATE] = 0
+
+        substeps(ctl, [insert, cycles, withdraw])
+
+    def relax_then(duration):
+        def stage(job: Job, ctl):
+            job.advance(ctl, duration=duration, chunk=chunk, columns=_columns(cfg))
+
+        return stage
+
+    def trim(job: Job, ctl):
+        sc = job.scene
+        removed = remove_bodies(sc, sc.bodies.pos[:, 2] > c.trim_height)
+        job.extra.setdefault("trim", {})
+        job.extra["trim"][f"removed_{job.stage}"] = np.array([removed])
+
+    stages = [("rainfall", rainfall), ("settle", settle), ("vibration", vibration), ("material", material)]
+    for k in range(c.rounds):
+        stages.append((f"compaction-{k + 1}", compaction))
+        if k < c.rounds - 1:
+            stages += [(f"relax-{k + 1}", relax_then(c.relax_before_trim)), (f"trim-{k + 1}", trim)]
+    stages.append(("final-relax", relax_then(c.relax_final)))
+    return stages
+
+
+def _move_plate(scene, z, velocity):
+    w = scene.walls
+    w.p0[PLATE, 2] = z
+    w.par[PLATE, 0:3] = (0.0, 0.0, velocity)
+    w.par[PLATE, 7] = scene.time
+
+
+def validate_for_bed(cfg: RunConfig) -> None:
+    """Checks that need derived quantities, before any computation."""
+    tpl = template_for(cfg)
+    if 2 * tpl.extent >= cfg.rainfall.target_height:
+        raise ValueError(
+            f"clump.scale: stones of size {2 * tpl.extent:.3g} m do not fit a bed of "
+            f"rainfall.target_height {cfg.rainfall.target_height} m"
+        )
+    if cfg.compaction.trim_height > cfg.rainfall.height:
+        raise ValueError(f"compaction.trim_height ({cfg.compaction.trim_height} m) exceeds rainfall.height")
+
+
+def prepare_bed(cfg: RunConfig, run_dir: Path, progress=None, checkpoint_every: float = 300.0) -> dict:
+    """Run (or resume) the bed phase in ``run_dir``; returns the bed summary."""
+    validate_for_bed(cfg)
+    set_threads(cfg.numerics.threads)
+    run_dir = Path(run_dir)
+    config_json = cfg.model_dump_json()
+    job = Job(run_dir, "bed", config_json, progress=progress, checkpoint_every=checkpoint_every)
+    resumed = job.try_resume()
+    if not resumed:
+        result = run_dir / S.RESULT_FILE
+        if result.exists():
+            result.unlink()
+    t0 = time.time()
+    stages = stages_for(cfg)
+    job.run_stages(stages)
+    tpl = template_for(cfg)
+    major = 2 * float(tpl.radii[0] + tpl.radii[1])
+    stats = bed_statistics(job.scene, cfg.box.length, cfg.box.width, major)
+    ns = int(job.scene.spheres.radius.size)
+    summary = dict(
+        phase="bed",
+        seed=cfg.seed,
+        preset=cfg.preset,
+        clumps_rained=clump_count(cfg),
+        removed_by_trimming=int(sum(int(v[0]) for v in job.extra.get("trim", {}).values())),
+        **stats,
+        simulated_time=job.scene.time,
+        steps=int(job.scene.step[0]),
+        wall_time=sum(job.stage_wall.values()),
+        wall_time_this_call=time.time() - t0,
+        resumed=resumed,
+        stages=[
+            dict(name=n, wall_time=job.stage_wall.get(n, 0.0), steps=job.stage_steps.get(n, 0),
+                 simulated_time=job.stage_sim.get(n, 0.0),
+                 sphere_steps_per_s=(job.stage_steps.get(n, 0) * ns / job.stage_wall[n]) if job.stage_wall.get(n) else 0.0)
+            for n, _ in stages
+        ],  # fmt: skip
+    )
+    save_checkpoint(run_dir / S.CHECKPOINT_FILE, job.scene, config_json, "bed", "done", rng_state=job.rng_state,
+                    extra=job.extra)  # fmt: skip
+    write_summary(run_dir / S.RESULT_FILE, summary)
+    (run_dir / "bed_summary.json").write_text(json.dumps(summary, indent=2))
+    return summary

@@ -1,0 +1,145 @@
+"""Resumable protocols: a list of stages run in order with checkpoints in between.
+
+A stage is ``fn(job, ctl) -> None`` acting on ``job.scene``; ``ctl`` is a JSON-able dict
+of the stage's controller state (e.g. the plate direction and cycle count). The job saves
+``resume.h5`` after every stage and every ``checkpoint_every`` wall seconds inside long
+stages (at a chunk boundary, with ``ctl``), so an interrupted run resumes where it was;
+chunk boundaries are absolute step multiples, so a resumed run is bit-identical.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ..io import schema as S
+from ..io.checkpoint import load_checkpoint, save_checkpoint
+from ..io.timeseries import append_rows, truncate_after
+from . import engine
+
+RESUME_FILE = "resume.h5"
+
+
+class Job:
+    def __init__(self, run_dir: Path, phase: str, config_json: str, progress=None, checkpoint_every: float = 300.0):
+        self.run_dir = Path(run_dir)
+        self.run_dir.mkdir(parents=True, exist_ok=True)
+        self.phase = phase
+        self.config_json = config_json
+        self.progress = progress
+        self.checkpoint_every = checkpoint_every
+        self.scene: engine.Scene | None = None
+        self.stage = 0
+        self.stage_name = ""
+        self.ctl: dict = {}
+        self.rng_state = None
+        self.extra: dict = {}  # {group: {name: array}} saved with every checkpoint
+        self.stage_wall: dict[str, float] = {}
+        self.stage_steps: dict[str, int] = {}
+        self.stage_sim: dict[str, float] = {}
+        self._last_save = time.time()
+        self.result = self.run_dir / S.RESULT_FILE
+
+    # -- checkpoints -------------------------------------------------------------------------
+    def save(self, stage: int, ctl: dict, path: Path | None = None) -> None:
+        info = dict(stage=stage, ctl=ctl, wall=self.stage_wall, steps=self.stage_steps, sim=self.stage_sim)
+        save_checkpoint(
+            path or self.run_dir / RESUME_FILE, self.scene, self.config_json, self.phase, json.dumps(info),
+            rng_state=self.rng_state, extra=self.extra,
+        )  # fmt: skip
+        self._last_save = time.time()
+
+    def try_resume(self) -> bool:
+        path = self.run_dir / RESUME_FILE
+        if not path.exists():
+            return False
+        scene, meta = load_checkpoint(path)
+        if meta["phase"] != self.phase:
+            return False
+        if json.loads(meta["config_json"]) != json.loads(self.config_json):
+            raise RuntimeError(
+                f"resume: {path} was written for another configuration; delete it or use a new run folder"
+            )
+        info = json.loads(meta["stage"])
+        self.scene = scene
+        self.stage = int(info["stage"])
+        self.ctl = info["ctl"]
+        self.stage_wall = info.get("wall", {})
+        self.stage_steps = info.get("steps", {})
+        self.stage_sim = info.get("sim", {})
+        self.rng_state = meta["rng_state"]
+        self.extra = meta["extra"]
+        truncate_after(self.result, S.SERIES, "time", scene.time)
+        return True
+
+    # -- running -----------------------------------------------------------------------------
+    def record(self, **extra_columns) -> None:
+        d = engine.diagnose(self.scene)
+        row = dict(
+            time=d.time, kinetic_energy=d.kinetic, contacts=d.contacts_sphere, wall_contacts=d.contacts_wall,
+            dt=d.dt, stage=self.stage,
+        )  # fmt: skip
+        row.update(extra_columns)
+        append_rows(self.result, S.SERIES, row)
+
+    def advance(self, ctl: dict, duration=None, until=None, chunk=2000, sample_every=0.01, on_chunk=None, columns=None):
+        """Run the current stage for ``duration`` [s] (from ctl['t_end'] once set, so a resume
+        keeps the same end) or until ``until(scene)`` is true; records series rows every
+        ``sample_every`` [s] of simulated time; checkpoints mid-stage."""
+        sc = self.scene
+        if "t_end" not in ctl:
+            ctl["t_end"] = sc.time + duration if duration is not None else np.inf
+            ctl["t_start"] = sc.time
+            ctl["next_sample"] = sc.time
+        wall0 = time.time()
+        steps0 = int(sc.step[0])
+        t_span = (ctl["t_end"] - ctl["t_start"]) if np.isfinite(ctl["t_end"]) else max(sc.time - ctl["t_start"], 1e-9)
+
+        def hook(s):
+            if s.time + 1e-12 >= ctl["next_sample"]:
+                self.record(**(columns(s) if columns else {}))
+                ctl["next_sample"] = s.time + sample_every
+            if self.progress is not None:
+                self.progress(self.stage_name, s.time - ctl["t_start"], t_span, int(s.step[0]) - steps0, time.time() - wall0)
+            stop = bool(on_chunk(s, ctl)) if on_chunk is not None else False
+            if until is not None and until(s):
+                stop = True
+            if not stop and time.time() - self._last_save > self.checkpoint_every:
+                self.save(self.stage, ctl)
+            return stop
+
+        remaining = ctl["t_end"] - sc.time if np.isfinite(ctl["t_end"]) else None
+        if remaining is None or remaining > 0.5 * sc.params[0]:
+            engine.run(sc, duration=remaining, chunk=chunk, on_chunk=hook)
+        name = self.stage_name
+        self.stage_wall[name] = self.stage_wall.get(name, 0.0) + time.time() - wall0
+        self.stage_steps[name] = self.stage_steps.get(name, 0) + int(sc.step[0]) - steps0
+        self.stage_sim[name] = sc.time - ctl["t_start"]
+        for k in ("t_end", "t_start", "next_sample"):
+            ctl.pop(k, None)
+
+    def run_stages(self, stages) -> None:
+        """Run ``stages`` [(name, fn)] from self.stage on, checkpointing after each."""
+        for k in range(self.stage, len(stages)):
+            name, fn = stages[k]
+            self.stage = k
+            self.stage_name = name
+            ctl = self.ctl if self.ctl.get("_stage") == k else {"_stage": k}
+            self.ctl = ctl
+            fn(self, ctl)
+            self.stage = k + 1
+            self.ctl = {}
+            if self.scene is not None:
+                self.save(k + 1, {})
+        if self.progress is not None and hasattr(self.progress, "done"):
+            self.progress.done(f"{self.phase}: done")
+
+
+def substeps(ctl: dict, steps) -> None:
+    """Run the callables ``steps`` in order, remembering in ctl['sub'] how far it got."""
+    for i in range(ctl.get("sub", 0), len(steps)):
+        steps[i]()
+        ctl["sub"] = i + 1

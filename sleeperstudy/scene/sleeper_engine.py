@@ -1,0 +1,355 @@
+"""Sleeper-aware runners: nodes + links alone (calibration) and coupled with a ballast Scene.
+
+A sleeper node is a body with no spheres (dem.state); :func:`add_sleeper` appends the nodes to a
+Scene's bodies and returns a :class:`SleeperModel` holding the links, the prescribed loads and
+the contact record. :func:`run_coupled` advances Scene + sleeper like ``engine.run`` (same
+rebuild and time-step logic, reused, not copied): before each rebuild the time-step stiffness
+``bodies.kext`` is refreshed from the links (Gershgorin bound of the link network, see
+:func:`link_kext`) and the current sleeper contacts.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..dem import timestep
+from ..dem.advance_sleeper import advance_coupled, advance_sleeper_only
+from ..dem.integrate import update_omega
+from ..dem.pfm_contacts import (
+    MAXC,
+    MAXF,
+    WALL_LIKE,
+    SleeperContacts,
+    clear_history,
+    contact_kext,
+    find_candidates,
+)
+from ..dem.pfm_links import Links, Loads, make_links, no_loads
+from ..dem.state import P_DT, P_SKIN, REBUILD, Bodies
+from .assemble import make_bodies, make_spheres
+from .calibrate import CantileverResult, _profile, cantilever_mesh, network_stiffness
+from .engine import InstabilityError, Scene, _instability_message, make_params, rebuild
+from .sleeper import SleeperMesh, node_masses, railhead_nodes, station_nodes
+
+BLOCK_Y = 2  # bodies.blocked bit of the y translation
+CLAMPED = 1 | 2 | 4 | 8
+
+
+@dataclass
+class SleeperModel:
+    """Everything the sleeper adds to a scene (the node states live in ``scene.bodies``)."""
+
+    mesh: SleeperMesh
+    node_body: np.ndarray  # (nn,) int64 body index of each node
+    links: Links
+    loads: Loads
+    contacts: SleeperContacts | None
+    node_kext: np.ndarray  # (nn, 2) time-step stiffness of the links on each node
+    internal: dict = field(default_factory=dict)
+    external: dict = field(default_factory=dict)
+
+    def node_positions(self, bodies: Bodies) -> np.ndarray:
+        """(nn, 3) [m] current node centres."""
+        return bodies.pos[self.node_body].copy()
+
+    @property
+    def contact_count(self) -> int:
+        return 0 if self.contacts is None else int(self.contacts.count[0])
+
+    def node_contact_forces(self) -> np.ndarray:
+        """(nn, 3) [N] force of the ballast on each node (last step)."""
+        return self.contacts.cforce.copy()
+
+    def contact_table(self) -> dict:
+        """Active contacts of the last step: sphere, point, force on the sleeper, normal, overlap."""
+        sc = self.contacts
+        nc = int(sc.n_cand[0])
+        on = sc.c_overlap[:nc] > 0
+        ci, k = np.nonzero(on)
+        return dict(
+            sphere=sc.cand_sphere[:nc][ci],
+            point=sc.c_point[ci, k].copy(),
+            force=sc.c_force[ci, k].copy(),
+            normal=sc.c_normal[ci, k].copy(),
+            overlap=sc.c_overlap[ci, k].copy(),
+            feature=sc.c_key[ci, k].copy(),
+        )
+
+
+def link_kext(mesh: SleeperMesh, links: Links, mass, inertia) -> np.ndarray:
+    """(nn, 2) stiffness for the time step from the link network's stiffness matrix K.
+
+    Gershgorin on the mass-scaled K: omega_max^2 <= max_r sum_c |K_rc| / sqrt(M_r M_c). The
+    engine uses dt = safety sqrt(2) sqrt(m / K_b), so K_b = m max_(rows of b) (row sum) / 2
+    makes sqrt(2) sqrt(m / K_b) = 2 / omega_bound, the leapfrog limit (translation and rotation
+    rows separately, with mass m and inertia I).
+    """
+    K = network_stiffness(mesh.nodes, mesh.links, links.kn, links.ks, links.kr, links.ktw)
+    M = np.column_stack([mass, mass, mass, inertia[:, 0], inertia[:, 1], inertia[:, 2]]).ravel()
+    inv = 1.0 / np.sqrt(M)
+    try:
+        A = abs(K).multiply(inv[:, None]).multiply(inv[None, :])
+        rows = np.asarray(A.sum(axis=1)).ravel()
+    except AttributeError:
+        rows = (np.abs(K) * inv[:, None] * inv[None, :]).sum(axis=1)
+    rows = rows.reshape(-1, 6)
+    out = np.zeros((mesh.n_nodes, 2))
+    out[:, 0] = 0.5 * mass * rows[:, :3].max(axis=1)
+    out[:, 1] = 0.5 * inertia.min(axis=1) * rows[:, 3:].max(axis=1)
+    return out
+
+
+def node_bodies(mesh: SleeperMesh, rho: float, blocked: int = 0) -> Bodies:
+    """Bodies for the nodes at rest, identity orientation, lumped mass (sleeper.node_masses)."""
+    m, inertia = node_masses(mesh, rho)
+    return make_bodies(mesh.nodes, m, inertia, blocked=np.full(mesh.n_nodes, blocked, np.int64))
+
+
+def append_bodies(a: Bodies, b: Bodies) -> Bodies:
+    """a's bodies followed by b's (b must have no spheres)."""
+    fs = np.concatenate([a.first_sphere, np.full(b.mass.shape[0], a.first_sphere[-1], np.int64)])
+    return Bodies(*[np.ascontiguousarray(np.concatenate([x, y])) for x, y in zip(a[:-1], b[:-1])], fs)
+
+
+def empty_contacts(mesh, node_body, ns, ext, cap=256, fcap=4096) -> SleeperContacts:
+    nn = mesh.n_nodes
+    return SleeperContacts(
+        node_body=np.ascontiguousarray(node_body, np.int64), facets=mesh.facets.copy(),
+        facet_links=mesh.facet_links.copy(), links=mesh.links.copy(), ext=np.asarray(ext, float),
+        skin=np.zeros(1), ref_node_pos=np.zeros((nn, 3)), n_cand=np.zeros(1, np.int64),
+        cand_sphere=np.zeros(cap, np.int64), cand_start=np.zeros(cap + 1, np.int64),
+        cand_facet=np.zeros(fcap, np.int64), hist=np.zeros((ns, MAXC, 3)), hnormal=np.zeros((ns, MAXC, 3)),
+        hactive=np.zeros((ns, MAXC), np.int64), c_nodes=np.full((cap, MAXC, 3), -1, np.int64),
+        c_w=np.zeros((cap, MAXC, 3)), c_force=np.zeros((cap, MAXC, 3)), c_torque=np.zeros((cap, MAXC, 3)),
+        c_point=np.zeros((cap, MAXC, 3)), c_normal=np.zeros((cap, MAXC, 3)), c_overlap=np.zeros((cap, MAXC)),
+        c_kn=np.zeros((cap, MAXC)), c_key=np.zeros((cap, MAXC), np.int64), s_key=np.zeros((cap, MAXF), np.int64),
+        s_facet=np.zeros((cap, MAXF), np.int64), s_d=np.zeros((cap, MAXF)), s_p=np.zeros((cap, MAXF, 3)),
+        s_w=np.zeros((cap, MAXF, 3)), s_nodes=np.zeros((cap, MAXF, 3), np.int64),
+        s_keep=np.zeros((cap, MAXF), np.int64), cforce=np.zeros((nn, 3)), ctorque=np.zeros((nn, 3)),
+        count=np.zeros(1, np.int64), overflow=np.zeros(1, np.int64),
+    )  # fmt: skip
+
+
+def rebuild_candidates(bodies, spheres, sc: SleeperContacts, skin: float) -> SleeperContacts:
+    """New candidate list (spheres near a facet, with those facets); grows capacity as needed."""
+    old = sc.cand_sphere[: int(sc.n_cand[0])].copy()
+    while True:
+        n, nfe = find_candidates(bodies, spheres, sc, skin, sc.cand_sphere, sc.cand_start, sc.cand_facet)
+        cap, fcap = sc.cand_sphere.shape[0], sc.cand_facet.shape[0]
+        if n <= cap and nfe <= fcap:
+            break
+        grown = empty_contacts_like(sc, max(cap, int(1.5 * n) + 16), max(fcap, int(1.5 * nfe) + 64))
+        sc = grown
+    sc.n_cand[0] = n
+    sc.skin[0] = skin
+    keep = np.zeros(sc.hactive.shape[0], np.int64)
+    keep[sc.cand_sphere[:n]] = 1
+    if old.size:
+        clear_history(sc, keep)
+    return sc
+
+
+def empty_contacts_like(sc: SleeperContacts, cap: int, fcap: int) -> SleeperContacts:
+    """Same mesh, history and node sums, larger candidate capacity (per-step rows are rebuilt)."""
+    nn = sc.node_body.shape[0]
+    fresh = empty_contacts(_MeshView(sc), sc.node_body, sc.hist.shape[0], sc.ext, cap, fcap)
+    return fresh._replace(hist=sc.hist, hnormal=sc.hnormal, hactive=sc.hactive, cforce=sc.cforce,
+                          ctorque=sc.ctorque, count=sc.count, overflow=sc.overflow,
+                          ref_node_pos=np.zeros((nn, 3)))  # fmt: skip
+
+
+class _MeshView:
+    """The bits of a SleeperMesh that empty_contacts reads, from an existing record."""
+
+    def __init__(self, sc):
+        self.n_nodes = sc.node_body.shape[0]
+        self.facets = sc.facets
+        self.facet_links = sc.facet_links
+        self.links = sc.links
+
+
+def add_sleeper(scene: Scene, mesh: SleeperMesh, rho=10245.0, E=424e9, nu=0.167, coh_n=1e99, coh_s=1e99,
+                E_ext=51.409e9, nu_ext=0.167, mu_ext=0.7, contact_radius="virtual_sphere", theta_merge=30.0,
+                block_y=True, offset=(0.0, 0.0, 0.0)) -> SleeperModel:  # fmt: skip
+    """Append the sleeper's nodes to ``scene.bodies`` (shifted by ``offset``) and build its model.
+
+    Defaults are the thesis values (PHYSICS.md sec. 1, 4). ``block_y`` blocks every node's y
+    translation (the box test's boundary condition). ``theta_merge`` [deg]: contacts whose
+    normals differ less are one contact (pfm_contacts step 3).
+    """
+    if contact_radius not in ("virtual_sphere", "wall_like"):
+        raise ValueError(f"contact_radius {contact_radius!r}: expected 'virtual_sphere' or 'wall_like'")
+    shifted = SleeperMesh(mesh.nodes + np.asarray(offset, float), mesh.links, mesh.facets, mesh.radius,
+                          mesh.facet_links, mesh.link_facets)  # fmt: skip
+    nb = node_bodies(shifted, rho, BLOCK_Y if block_y else 0)
+    first = scene.bodies.mass.shape[0]
+    scene.bodies = append_bodies(scene.bodies, nb)
+    update_omega(scene.bodies)
+    node_body = np.arange(first, first + shifted.n_nodes, dtype=np.int64)
+    links = make_links(shifted.nodes, nb.quat, node_body, shifted.links, E, nu, shifted.radius, coh_n, coh_s)
+    nk = link_kext(shifted, links, nb.mass, nb.inertia)
+    mode = WALL_LIKE if contact_radius == "wall_like" else 0
+    ext = [E_ext, nu_ext, mu_ext, mode, shifted.radius, math.cos(math.radians(theta_merge))]
+    sc = empty_contacts(shifted, node_body, scene.spheres.radius.shape[0], ext)
+    model = SleeperModel(shifted, node_body, links, no_loads(), sc, nk,
+                         dict(E=E, nu=nu, rho=rho, coh_n=coh_n, coh_s=coh_s),
+                         dict(E=E_ext, nu=nu_ext, mu=mu_ext, contact_radius=contact_radius, theta_merge=theta_merge))  # fmt: skip
+    scene.bodies.kext[node_body] = nk
+    scene.rebuilds[0] = 0  # next run rebuilds lists and dt with the sleeper present
+    return model
+
+
+def railhead_loads(model: SleeperModel, x_left: float, x_right: float, signal, factors=(1.0, 1.0), n: int = 4) -> Loads:
+    """Vertical railhead forces: each shared equally by the ``n`` top nodes nearest to it.
+
+    signal: (8,) record of dem.pfm_links.load_signal, in N per railhead (downward positive).
+    Sets and returns ``model.loads``.
+    """
+    nodes, share, group = [], [], []
+    for g, x in enumerate((x_left, x_right)):
+        sel = railhead_nodes(model.mesh, x, n)
+        nodes += sel.tolist()
+        share += [[0.0, 0.0, -1.0 / len(sel)]] * len(sel)
+        group += [g] * len(sel)
+    sig = np.zeros(8)
+    sig[: len(signal)] = signal
+    model.loads = Loads(np.array(nodes, np.int64), np.array(share, float), np.array(group, np.int64),
+                        np.asarray(factors, float), sig)  # fmt: skip
+    return model.loads
+
+
+def set_signal(model: SleeperModel, signal) -> None:
+    """Replace the load signal in place (e.g. ramp -> hold -> cyclic between phases)."""
+    model.loads.signal[:] = 0.0
+    model.loads.signal[: len(signal)] = signal
+
+
+def refresh_kext(scene: Scene, model: SleeperModel) -> None:
+    contact_kext(scene.bodies, scene.spheres, model.contacts, scene.bodies.kext, model.node_kext)
+
+
+def rebuild_coupled(scene: Scene, model: SleeperModel) -> None:
+    """Verlet list, sleeper candidates and dt (engine.rebuild with kext refreshed first)."""
+    refresh_kext(scene, model)
+    rebuild(scene)
+    model.contacts = rebuild_candidates(scene.bodies, scene.spheres, model.contacts, float(scene.params[P_SKIN]))
+
+
+def run_coupled(scene: Scene, model: SleeperModel, duration=None, steps=None, chunk: int = 2000, on_chunk=None) -> int:
+    """Advance ballast + sleeper by ``duration`` [s] or ``steps`` (engine.run's contract).
+
+    ``on_chunk(scene, model)`` runs between chunks and may return True to stop.
+    """
+    if scene.rebuilds[0] == 0 or model.contacts.skin[0] == 0.0:
+        rebuild_coupled(scene, model)
+    t_end = scene.time + duration if duration is not None else np.inf
+    left = steps if steps is not None else np.iinfo(np.int64).max
+    done = 0
+    while left > 0 and scene.time < t_end - 0.5 * scene.params[P_DT]:
+        status, n, worst, _ = advance_coupled(
+            scene.bodies, scene.spheres, scene.pairs, scene.walls, scene.mats, scene.params, model.links,
+            model.loads, model.contacts, scene.clock, scene.step, min(chunk, left), t_end,
+        )  # fmt: skip
+        done += n
+        left -= n
+        if status == REBUILD:
+            rebuild_coupled(scene, model)
+        elif status != 0:
+            raise InstabilityError(_instability_message(scene, status, worst))
+        if on_chunk is not None and status != REBUILD and on_chunk(scene, model):
+            break
+    return done
+
+
+# --------------------------------------------------------------------------- sleeper alone
+
+
+@dataclass
+class SleeperOnly:
+    """Nodes + links with no ballast (cantilever, free vibration)."""
+
+    bodies: Bodies
+    spheres: object
+    model: SleeperModel
+    params: np.ndarray
+    clock: np.ndarray
+    step: np.ndarray
+    cforce: np.ndarray  # (nn, 3) constant extra node forces
+    ctorque: np.ndarray
+
+
+def sleeper_only(mesh: SleeperMesh, rho=10245.0, E=424e9, nu=0.167, coh_n=1e99, coh_s=1e99, damping=0.2,
+                 gravity=(0.0, 0.0, -9.81), safety=0.7, blocked=None) -> SleeperOnly:  # fmt: skip
+    """A sleeper on its own; dt from the link network (Gershgorin bound), ``blocked`` (nn,) masks."""
+    nb = node_bodies(mesh, rho)
+    if blocked is not None:
+        nb.blocked[:] = blocked
+    node_body = np.arange(mesh.n_nodes, dtype=np.int64)
+    links = make_links(mesh.nodes, nb.quat, node_body, mesh.links, E, nu, mesh.radius, coh_n, coh_s)
+    nk = link_kext(mesh, links, nb.mass, nb.inertia)
+    nb.kext[:] = nk
+    model = SleeperModel(mesh, node_body, links, no_loads(), None, nk, dict(E=E, nu=nu, rho=rho))
+    sp = make_spheres(np.zeros(0, np.int64), np.zeros((0, 3)), np.zeros(0), np.zeros(0, np.int64))
+    params = make_params(damping=damping, gravity=gravity)
+    K = nb.kext.copy()
+    t_crit, _ = timestep.critical_step(nb.mass, nb.inertia, K)
+    params[P_DT] = safety * math.sqrt(2.0) * t_crit
+    nn = mesh.n_nodes
+    return SleeperOnly(nb, sp, model, params, np.zeros(1), np.zeros(1, np.int64), np.zeros((nn, 3)), np.zeros((nn, 3)))
+
+
+def run_sleeper_only(so: SleeperOnly, duration=None, steps=None, chunk=5000, on_chunk=None) -> int:
+    """Advance a SleeperOnly; ``on_chunk(so)`` may return True to stop."""
+    t_end = so.clock[0] + duration if duration is not None else np.inf
+    left = steps if steps is not None else np.iinfo(np.int64).max
+    done = 0
+    while left > 0 and so.clock[0] < t_end - 0.5 * so.params[P_DT]:
+        status, n, _ = advance_sleeper_only(so.bodies, so.model.links, so.model.loads, so.cforce, so.ctorque,
+                                            so.params, so.clock, so.step, min(chunk, left), t_end)  # fmt: skip
+        done += n
+        left -= n
+        if status != 0:
+            raise InstabilityError(f"sleeper-only run unstable at t = {so.clock[0]:.6g} s (status {status})")
+        if on_chunk is not None and on_chunk(so):
+            break
+    return done
+
+
+def dynamic_cantilever(E_node, rho=10245.0, E_real=13.82e9, width=0.26, height=0.16, length=2.6, stations=31,
+                       radius=0.006, nu=0.167, force=2500.0, factor=3.0, damping=0.8, tol=2e-6,
+                       max_time=30.0, chunk_time=0.05) -> CantileverResult:  # fmt: skip
+    """Cantilever of ``factor`` x the sleeper length, clamped at x = 0, ``force`` at the tip
+    (shared by the tip nodes, constant), no gravity, integrated with local damping until the tip
+    deflection changes by less than ``tol`` (relative) over ``chunk_time``."""
+    t0 = time.perf_counter()
+    mesh = cantilever_mesh(length, width, height, stations, radius, factor)
+    st = station_nodes(mesh)
+    clamp, tip = st[0], st[-1]
+    blocked = np.zeros(mesh.n_nodes, np.int64)
+    blocked[clamp] = CLAMPED
+    so = sleeper_only(mesh, rho, E_node, nu, damping=damping, gravity=(0.0, 0.0, 0.0), blocked=blocked)
+    so.cforce[tip, 2] = -force / len(tip)
+    z0 = so.bodies.pos[tip, 2].mean()
+    last = [np.inf]
+
+    def settled(s):
+        w = z0 - s.bodies.pos[tip, 2].mean()
+        done = abs(w - last[0]) < tol * abs(w) or s.clock[0] > max_time
+        last[0] = w
+        return done
+
+    n_chunk = max(1, int(chunk_time / so.params[P_DT]))
+    steps = run_sleeper_only(so, duration=max_time, chunk=n_chunk, on_chunk=settled)
+    w_node = mesh.nodes[:, 2] - so.bodies.pos[:, 2]
+    L_beam = float(mesh.nodes[tip, 0].mean() - mesh.nodes[clamp, 0].mean())
+    EI = E_real * width * height**3 / 12.0
+    tip_eb = force * L_beam**3 / (3.0 * EI)
+    x, w, w_eb, rms = _profile(mesh, w_node, clamp, force, EI, L_beam, mesh.nodes[clamp, 0].mean())
+    tip_d = float(w_node[tip].mean())
+    return CantileverResult("dynamic", E_node, tip_d, tip_eb, tip_d / tip_eb - 1.0, rms / tip_eb,
+                            E_node * tip_d / tip_eb, x.tolist(), w.tolist(), w_eb.tolist(),
+                            time.perf_counter() - t0, int(steps))  # fmt: skip

@@ -1,0 +1,295 @@
+"""Executors: a local process pool (default) and Dask distributed; both call :func:`execute_node`.
+
+Local pool: at most ``workers`` runs at once and ``workers x threads <= cores``. With
+``threads`` unset, each run gets an equal share of the cores free when it starts
+(a lone bed gets every core, two beds half each), so numba never oversubscribes.
+Dependencies are respected: a run is started only once its upstream run is done, and
+the dependents of a failed run are reported ``blocked``.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+import uuid
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass, field
+from typing import Any
+
+from .graph import RunGraph, RunNode
+from .progress import NullReporter, Reporter
+from .store import RunStore
+from .worker import PhaseRunners, RunFailed, execute_node
+
+
+class ExecutorError(RuntimeError):
+    """Bad executor settings (one line)."""
+
+
+def available_cores() -> int:
+    """CPU cores this process may use (affinity-aware)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - not Linux
+        return os.cpu_count() or 1
+
+
+@dataclass
+class Outcome:
+    """What an execution did: ``states[key]`` is done / skipped / failed / blocked / busy."""
+
+    states: dict[str, str] = field(default_factory=dict)
+    errors: dict[str, str] = field(default_factory=dict)
+    wall_s: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def ok(self) -> bool:
+        """True when every run is done or was already done."""
+        return all(s in ("done", "skipped") for s in self.states.values())
+
+    def counts(self) -> dict[str, int]:
+        """Number of runs per outcome."""
+        out: dict[str, int] = {}
+        for s in self.states.values():
+            out[s] = out.get(s, 0) + 1
+        return out
+
+    def as_dict(self) -> dict[str, Any]:
+        """JSON-able form."""
+        return {"ok": self.ok, "counts": self.counts(), "states": self.states, "errors": self.errors}
+
+
+def plan(graph: RunGraph, store: RunStore) -> dict[str, str]:
+    """Current state of every run of the graph (``pending``, ``interrupted``, ``done``, ...)."""
+    return {node.key: store.state(node.key) for node in graph.order()}
+
+
+def resolve_parallelism(workers: int | None, threads: int | None, cores: int | None = None) -> tuple[int, int | None]:
+    """Workers and fixed threads per run (``None``: share the free cores), never above ``cores``."""
+    cores = cores or available_cores()
+    if threads is not None and threads < 1:
+        raise ExecutorError(f"--threads: {threads} -- must be >= 1")
+    if workers is not None and workers < 1:
+        raise ExecutorError(f"--workers: {workers} -- must be >= 1")
+    if threads is not None and threads > cores:
+        raise ExecutorError(f"--threads: {threads} -- exceeds the {cores} cores available")
+    if workers is None:
+        workers = max(1, cores // (threads or 1))
+    if workers * (threads or 1) > cores:
+        raise ExecutorError(
+            f"--workers {workers} x --threads {threads or 1} = {workers * (threads or 1)} "
+            f"exceeds the {cores} cores available (numba would oversubscribe)"
+        )
+    return workers, threads
+
+
+def _mark_blocked(graph: RunGraph, key: str, outcome: Outcome, reporter: Reporter, reason: str) -> None:
+    for dep in graph.dependents(key):
+        if dep not in outcome.states:
+            outcome.states[dep] = "blocked"
+            outcome.errors[dep] = reason
+            reporter.ended(dep, "blocked", reason)
+
+
+def _pool_init(max_threads: int) -> None:
+    os.environ["NUMBA_NUM_THREADS"] = str(max_threads)
+
+
+def run_local(
+    graph: RunGraph,
+    store: RunStore,
+    runners: PhaseRunners | None = None,
+    workers: int | None = None,
+    threads: int | None = None,
+    reporter: Reporter | None = None,
+    cores: int | None = None,
+) -> Outcome:
+    """Execute the graph on this machine; done runs are skipped, interrupted ones resumed.
+
+    ``workers == 1`` runs in this process (no pool); otherwise a ``spawn`` process pool
+    (fresh interpreters: numba's threading layer is never forked).
+    """
+    reporter = reporter or NullReporter()
+    cores = cores or available_cores()
+    workers, threads = resolve_parallelism(workers, threads, cores)
+    states = plan(graph, store)
+    outcome = Outcome()
+    todo: list[RunNode] = []
+    for node in graph.order():
+        if states[node.key] == "done":
+            outcome.states[node.key] = "skipped"
+        elif states[node.key] == "running":
+            outcome.states[node.key] = "busy"
+            outcome.errors[node.key] = "held by a live process (status.json); not started twice"
+        else:
+            todo.append(node)
+    reporter.plan(len(todo), len(graph.nodes) - len(todo))
+    for key in [k for k, s in outcome.states.items() if s == "busy"]:
+        _mark_blocked(graph, key, outcome, reporter, f"upstream {key} is busy")
+    todo = [n for n in todo if n.key not in outcome.states]
+    root = str(store.root.resolve())
+
+    def ready(node: RunNode) -> bool:
+        return node.parent is None or outcome.states.get(node.parent) in ("done", "skipped")
+
+    if workers == 1 or len(todo) <= 1:
+        t = threads or cores
+        for node in todo:
+            if node.key in outcome.states:
+                continue
+            reporter.started(node.key, t, resumed=states[node.key] == "interrupted")
+            try:
+                result = execute_node(node.payload(), root, runners, t)
+            except RunFailed as err:
+                outcome.states[node.key], outcome.errors[node.key] = "failed", err.message
+                reporter.ended(node.key, "failed", err.message)
+                _mark_blocked(graph, node.key, outcome, reporter, f"upstream {node.key} failed")
+                continue
+            outcome.states[node.key] = "done"
+            outcome.wall_s[node.key] = result["wall_s"]
+            reporter.ended(node.key, "done")
+        return outcome
+
+    context = multiprocessing.get_context("spawn")
+
+    def new_pool() -> ProcessPoolExecutor:
+        return ProcessPoolExecutor(workers, mp_context=context, initializer=_pool_init, initargs=(cores,))
+
+    running: dict[Future, tuple[RunNode, int]] = {}
+    pending = list(todo)
+    pool = new_pool()
+    try:
+        while pending or running:
+            free_cores = cores - sum(t for _, t in running.values())
+            startable = [n for n in pending if ready(n)]
+            slots = min(workers - len(running), len(startable), free_cores)
+            for node in startable[: max(slots, 0)]:
+                t = threads or max(1, free_cores // slots)
+                pending.remove(node)
+                reporter.started(node.key, t, resumed=states[node.key] == "interrupted")
+                try:
+                    running[pool.submit(execute_node, node.payload(), root, runners, t)] = (node, t)
+                except BrokenProcessPool:  # the pool broke between two waits: retry in a fresh one
+                    pool.shutdown(wait=True, cancel_futures=True)
+                    pool = new_pool()
+                    running[pool.submit(execute_node, node.payload(), root, runners, t)] = (node, t)
+            if not running:
+                break  # the rest is blocked
+            done, _ = wait(list(running), timeout=0.5, return_when=FIRST_COMPLETED)
+            reporter.tick([n.key for n, _ in running.values()])
+            broken = False
+            for fut in done:
+                node, _ = running.pop(fut)
+                err = fut.exception()
+                if err is None:
+                    outcome.states[node.key] = "done"
+                    outcome.wall_s[node.key] = fut.result()["wall_s"]
+                    reporter.ended(node.key, "done")
+                    continue
+                if isinstance(err, BrokenProcessPool):
+                    broken = True
+                    message = "a worker process died (killed?); run again to resume from the checkpoint"
+                    outcome.states[node.key], outcome.errors[node.key] = "interrupted", message
+                    reporter.ended(node.key, "interrupted", message)
+                else:
+                    message = err.message if isinstance(err, RunFailed) else f"{type(err).__name__}: {err}"
+                    outcome.states[node.key], outcome.errors[node.key] = "failed", message
+                    reporter.ended(node.key, "failed", message)
+                _mark_blocked(graph, node.key, outcome, reporter, f"upstream {node.key} did not finish")
+                pending = [n for n in pending if n.key not in outcome.states]
+            if broken:  # every run in flight died with the pool; carry on with a fresh pool
+                pool.shutdown(wait=True, cancel_futures=True)
+                pool = new_pool()
+    except KeyboardInterrupt:
+        pool.shutdown(wait=True, cancel_futures=True)
+        raise
+    finally:
+        pool.shutdown(wait=True)
+        reporter.close()
+    return outcome
+
+
+def dask_client(scheduler: str | None = None, slurm: dict | None = None, local_workers: int | None = None):
+    """A ``distributed.Client``: connect to ``scheduler``, start a dask-jobqueue SLURM cluster from
+    ``slurm``, or (``local_workers``) start a ``LocalCluster`` of that many one-slot workers."""
+    try:
+        from distributed import Client
+    except ImportError:
+        raise ExecutorError("the Dask executor needs dask[distributed]: pip install 'sleeperstudy[dask]'") from None
+    if scheduler:
+        try:
+            return Client(scheduler, timeout="20s")
+        except (OSError, TimeoutError) as err:
+            raise ExecutorError(f"--scheduler: {scheduler!r} -- cannot connect ({err})") from None
+    if slurm is not None:
+        try:
+            from dask_jobqueue import SLURMCluster
+        except ImportError:
+            raise ExecutorError("executor.slurm needs dask-jobqueue: pip install dask-jobqueue") from None
+        kwargs = dict(slurm)
+        jobs = int(kwargs.pop("jobs", 1))
+        cluster = SLURMCluster(**kwargs)
+        cluster.scale(jobs=jobs)
+        return Client(cluster)
+    if local_workers:
+        from distributed import LocalCluster
+
+        cluster = LocalCluster(n_workers=local_workers, threads_per_worker=1, dashboard_address=None)
+        return Client(cluster)
+    raise ExecutorError("the Dask executor needs --scheduler ADDRESS or an [executor.slurm] block")
+
+
+def run_dask(
+    graph: RunGraph,
+    store: RunStore,
+    client: Any,
+    runners: PhaseRunners | None = None,
+    threads: int | None = None,
+    reporter: Reporter | None = None,
+) -> Outcome:
+    """Execute the graph on a Dask cluster (the store must be on a file system every worker sees).
+
+    Each run is one task that depends on its upstream task; ``threads`` numba threads per
+    run (default 1: start Dask workers with as many task slots as cores).
+    """
+    from distributed import as_completed
+
+    reporter = reporter or NullReporter()
+    threads = threads or 1
+    states = plan(graph, store)
+    outcome = Outcome()
+    root = str(store.root.resolve())
+    tag = uuid.uuid4().hex[:8]
+    futures: dict[str, Any] = {}
+    for node in graph.order():
+        if states[node.key] == "done":
+            outcome.states[node.key] = "skipped"
+            continue
+        deps = [futures[node.parent]] if node.parent in futures else []
+        futures[node.key] = client.submit(
+            execute_node, node.payload(), root, runners, threads, *deps, key=f"{node.key}-{tag}", pure=False
+        )
+    reporter.plan(len(futures), len(graph.nodes) - len(futures))
+    by_future = {f.key: k for k, f in futures.items()}
+    for key in futures:
+        reporter.started(key, threads, resumed=states[key] == "interrupted")
+    try:
+        for fut in as_completed(list(futures.values())):
+            key = by_future[fut.key]
+            if fut.status == "finished":
+                result = fut.result()
+                outcome.states[key] = "done"
+                outcome.wall_s[key] = result["wall_s"]
+                reporter.ended(key, "done")
+                continue
+            err = fut.exception()
+            if isinstance(err, RunFailed) and err.key != key:
+                outcome.states[key], outcome.errors[key] = "blocked", f"upstream {err.key} failed"
+            else:
+                message = err.message if isinstance(err, RunFailed) else f"{type(err).__name__}: {err}"
+                outcome.states[key], outcome.errors[key] = "failed", message
+            reporter.ended(key, outcome.states[key], outcome.errors[key])
+    finally:
+        reporter.close()
+    return outcome

@@ -1,0 +1,189 @@
+"""The run store: one folder per run, ``<store>/<phase>-<id>/``.
+
+A run folder holds
+
+- ``spec.json``: written first (phase, id, parent key, phase spec);
+- whatever the phase function writes (``checkpoint.h5``, ``result.h5``, ...);
+- ``progress.json``: the running phase's latest progress (also a heartbeat);
+- ``summary.json``: the phase function's summary, written when it returns;
+- ``status.json``: the state marker, rewritten atomically (temporary file + rename) at
+  every transition; ``done`` is written last, after every result file is in place.
+
+States: ``pending`` (no folder or no status), ``running`` (a live process holds it),
+``interrupted`` (its process died, or its heartbeat went stale), ``done``, ``failed``.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import socket
+import time
+from pathlib import Path
+from typing import Any
+
+from .graph import canonical_json
+
+STATES = ("pending", "running", "interrupted", "done", "failed")
+STATUS_FILE = "status.json"
+SPEC_FILE = "spec.json"
+SUMMARY_FILE = "summary.json"
+PROGRESS_FILE = "progress.json"
+# a run on another host whose heartbeat is older than this is taken as interrupted [s]
+STALE_AFTER = 600.0
+
+
+def write_json_atomic(path: Path, data: Any, canonical: bool = False) -> None:
+    """Write ``data`` as JSON to ``path`` through a temporary file and ``os.replace``."""
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    text = canonical_json(data) if canonical else json.dumps(data, indent=2, sort_keys=True, allow_nan=True)
+    with open(tmp, "w", encoding="utf-8") as fh:
+        fh.write(text + "\n")
+        fh.flush()
+        os.fsync(fh.fileno())
+    os.replace(tmp, path)
+
+
+def _read_json(path: Path) -> dict | None:
+    try:
+        return json.loads(Path(path).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+
+
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+class RunStore:
+    """Run folders under ``root`` (default ``./runs``)."""
+
+    def __init__(self, root: Path | str = "runs") -> None:
+        self.root = Path(root)
+
+    def run_dir(self, key: str) -> Path:
+        """Folder of the run ``<phase>-<id>``."""
+        return self.root / key
+
+    def status(self, key: str) -> dict:
+        """The status record of a run, with ``state`` resolved (see module docstring)."""
+        folder = self.run_dir(key)
+        record = _read_json(folder / STATUS_FILE)
+        if record is None:
+            state = "interrupted" if (folder / SPEC_FILE).exists() and any(folder.glob("*.h5")) else "pending"
+            return {"state": state}
+        if record.get("state") == "running":
+            beat = _read_json(folder / PROGRESS_FILE) or {}
+            last = max(float(record.get("time", 0)), float(beat.get("time", 0)))
+            if record.get("host") == socket.gethostname():
+                alive = _pid_alive(int(record.get("pid", -1))) and record.get("pid") != os.getpid()
+            else:
+                alive = time.time() - last < STALE_AFTER
+            if not alive:
+                record = dict(record, state="interrupted")
+        return record
+
+    def state(self, key: str) -> str:
+        """One of :data:`STATES`."""
+        return self.status(key)["state"]
+
+    def begin(self, key: str, spec: dict) -> Path:
+        """Create the folder, write ``spec.json`` (first) and mark the run ``running``."""
+        folder = self.run_dir(key)
+        folder.mkdir(parents=True, exist_ok=True)
+        old = _read_json(folder / SPEC_FILE)
+        if old is not None and old != json.loads(canonical_json(spec)):
+            raise RuntimeError(f"run {key}: spec.json in {folder} differs from this run's spec (hash collision?)")
+        if old is None:
+            write_json_atomic(folder / SPEC_FILE, spec, canonical=True)
+        previous = _read_json(folder / STATUS_FILE) or {}
+        self._mark(key, "running", attempts=int(previous.get("attempts", 0)) + 1)
+        return folder
+
+    def finish(self, key: str, summary: dict) -> None:
+        """Write ``summary.json``, then (last) the ``done`` status."""
+        folder = self.run_dir(key)
+        write_json_atomic(folder / SUMMARY_FILE, summary, canonical=True)
+        (folder / PROGRESS_FILE).unlink(missing_ok=True)
+        self._mark(key, "done")
+
+    def fail(self, key: str, error: str) -> None:
+        """Mark the run ``failed`` with a one-line reason."""
+        self._mark(key, "failed", error=error)
+
+    def interrupt(self, key: str) -> None:
+        """Mark the run ``interrupted`` (a clean stop, e.g. Ctrl-C); it resumes on the next run."""
+        self._mark(key, "interrupted")
+
+    def summary(self, key: str) -> dict | None:
+        """The phase summary of a finished run (``None`` if absent)."""
+        return _read_json(self.run_dir(key) / SUMMARY_FILE)
+
+    def spec(self, key: str) -> dict | None:
+        """``spec.json`` of a run (``None`` if absent)."""
+        return _read_json(self.run_dir(key) / SPEC_FILE)
+
+    def progress(self, key: str) -> dict | None:
+        """Latest progress record of a running run."""
+        return _read_json(self.run_dir(key) / PROGRESS_FILE)
+
+    def keys(self) -> list[str]:
+        """Every run folder in the store."""
+        if not self.root.is_dir():
+            return []
+        return sorted(p.name for p in self.root.iterdir() if (p / SPEC_FILE).exists())
+
+    def _mark(self, key: str, state: str, **extra: Any) -> None:
+        folder = self.run_dir(key)
+        previous = _read_json(folder / STATUS_FILE) or {}
+        record = {
+            "state": state,
+            "time": time.time(),
+            "host": socket.gethostname(),
+            "pid": os.getpid(),
+            "attempts": previous.get("attempts", 0),
+            "started": previous.get("started") if state != "running" else time.time(),
+        }
+        record.update(extra)
+        write_json_atomic(folder / STATUS_FILE, record)
+
+
+class ProgressWriter:
+    """Progress callback handed to a phase function; writes ``progress.json`` at most every ``every`` s.
+
+    Accepts the common call shapes: ``(fraction)``, ``(done, total)``, ``(message)``,
+    ``(fraction, message)`` and keyword ``fraction=``/``message=``/``done=``/``total=``.
+    """
+
+    def __init__(self, folder: Path, every: float = 1.0) -> None:
+        self.path = Path(folder) / PROGRESS_FILE
+        self.every = every
+        self._last = 0.0
+
+    def __call__(self, *args: Any, **kwargs: Any) -> None:
+        numbers = [a for a in args if isinstance(a, int | float) and not isinstance(a, bool)]
+        texts = [str(a) for a in args if isinstance(a, str)]
+        fraction = kwargs.get("fraction")
+        done, total = kwargs.get("done"), kwargs.get("total")
+        if fraction is None and done is not None and total:
+            fraction = float(done) / float(total)
+        if fraction is None and len(numbers) >= 2 and numbers[1]:
+            fraction = float(numbers[0]) / float(numbers[1])
+        elif fraction is None and len(numbers) == 1:
+            fraction = float(numbers[0])
+        message = kwargs.get("message") or (texts[0] if texts else "")
+        now = time.time()
+        if now - self._last < self.every and (fraction is None or fraction < 1.0):
+            return
+        self._last = now
+        try:
+            write_json_atomic(self.path, {"fraction": fraction, "message": message, "time": now})
+        except OSError:
+            pass

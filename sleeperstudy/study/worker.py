@@ -1,0 +1,141 @@
+"""Execute one run of the graph in the current process (used by every executor).
+
+:func:`execute_node` is the single place that calls a phase function, so the local pool,
+Dask and SLURM array tasks write exactly the same files.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import sys
+import time
+from collections.abc import Callable, Mapping
+from pathlib import Path
+from typing import Any
+
+from .graph import node_from_payload
+from .store import ProgressWriter, RunStore
+
+PhaseRunners = Mapping[str, Callable[..., dict]]
+
+
+class RunFailed(RuntimeError):
+    """A phase function raised; ``args = (key, one-line message)``."""
+
+    def __init__(self, key: str, message: str) -> None:
+        super().__init__(key, message)
+        self.key = key
+        self.message = message
+
+    def __str__(self) -> str:
+        return f"{self.key}: {self.message}"
+
+
+def default_runners() -> dict[str, Callable[..., dict]]:
+    """The real phase functions of :mod:`sleeperstudy.pipeline`."""
+    from .. import pipeline
+
+    return {"bed": pipeline.run_bed, "placement": pipeline.run_placement, "load": pipeline.run_load}
+
+
+def limit_threads(threads: int | None, import_numba: bool) -> None:
+    """Cap numba's threads for this process/thread; sets ``NUMBA_NUM_THREADS`` if numba is not loaded yet."""
+    if not threads:
+        return
+    if "numba" not in sys.modules:
+        os.environ["NUMBA_NUM_THREADS"] = str(max(threads, int(os.environ.get("NUMBA_NUM_THREADS", threads))))
+        if not import_numba:
+            return
+    import numba
+
+    numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
+
+
+def _one_line(err: BaseException) -> str:
+    text = " ".join(str(err).split()) or type(err).__name__
+    return f"{type(err).__name__}: {text}" if not isinstance(err, RuntimeError | ValueError) else text
+
+
+def execute_node(
+    payload: dict,
+    store_root: str,
+    runners: PhaseRunners | None = None,
+    threads: int | None = None,
+    *upstream: Any,
+) -> dict[str, Any]:
+    """Run one node unless it is done; resume it if interrupted (the phase function resumes itself).
+
+    Parameters
+    ----------
+    payload : dict
+        :meth:`RunNode.payload` of the run.
+    store_root : str
+        Root folder of the run store.
+    runners : mapping, optional
+        ``{"bed": f, "placement": g, "load": h}``; default :func:`default_runners`.
+    threads : int, optional
+        numba threads for this run (also set as ``config.numerics.threads``).
+    *upstream
+        Results of upstream tasks; ignored, they only order the tasks (Dask).
+
+    Returns
+    -------
+    dict
+        ``key``, ``state`` (``done`` or ``skipped``), ``summary``, ``wall_s``.
+    """
+    node = node_from_payload(payload)
+    store = RunStore(store_root)
+    key = node.key
+    if store.state(key) == "done":
+        return {"key": key, "state": "skipped", "summary": store.summary(key), "wall_s": 0.0}
+    if node.parent is not None and store.state(node.parent) != "done":
+        raise RunFailed(key, f"upstream run {node.parent} is not done")
+    real = runners is None
+    runners = default_runners() if runners is None else runners
+    limit_threads(threads, import_numba=real)
+    config = node.config
+    if threads:
+        config = config.model_copy(update={"numerics": config.numerics.model_copy(update={"threads": threads})})
+    folder = store.begin(key, node.spec)
+    progress = ProgressWriter(folder)
+    start = time.time()
+    try:
+        func = runners[node.phase]
+        if node.parent is None:
+            summary = func(config, folder, progress=progress)
+        else:
+            summary = func(config, folder, store.run_dir(node.parent), progress=progress)
+    except (KeyboardInterrupt, SystemExit):
+        store.interrupt(key)
+        raise
+    except Exception as err:  # noqa: BLE001 - every failure becomes a one-line status
+        message = _one_line(err)
+        store.fail(key, message)
+        raise RunFailed(key, message) from None
+    summary = _jsonable(summary or {})
+    store.finish(key, summary)
+    return {"key": key, "state": "done", "summary": summary, "wall_s": time.time() - start}
+
+
+def _jsonable(obj: Any) -> Any:
+    """Convert numpy scalars/arrays and paths in a summary to plain JSON values."""
+    if isinstance(obj, Mapping):
+        return {str(k): _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, Path):
+        return str(obj)
+    if hasattr(obj, "tolist"):
+        return _jsonable(obj.tolist())
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    return obj
+
+
+def run_payload_file(path: str, index: int, store_root: str, threads: int | None = None) -> dict:
+    """Run entry ``index`` of a JSON list of payloads (the SLURM array task entry point)."""
+    import json
+
+    payloads = json.loads(Path(path).read_text(encoding="utf-8"))
+    return execute_node(payloads[index], store_root, None, threads)

@@ -1,0 +1,145 @@
+"""Fake phase runners for the study-layer tests (module level, so a spawn pool can pickle them).
+
+They honour the pipeline contract (``sleeperstudy.pipeline``): each writes ``checkpoint.h5``
+and ``result.h5`` into its run folder, resumes from its own checkpoint, and returns a
+JSON-able summary. The results are deterministic functions of the config (plausible
+shapes: W-shaped deflection, settlement growing with the cycles, contacts rising with the
+load), with every key and shape of ``RESULT_KEYS``; :func:`read_results` reads them back.
+
+Behaviour switches (environment variables, inherited by pool workers):
+
+- ``FAKE_CALLS``: file to which every call appends ``<phase> <run folder name>``;
+- ``FAKE_KILL_LOAD_AT``: the n-th load call (1-based, counted in ``FAKE_CALLS``) writes a
+  partial checkpoint and then kills its own process (``os._exit``), like a SIGKILL.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+from sleeperstudy.pipeline import RESULT_KEYS
+
+
+def _log(phase: str, run_dir: Path) -> int:
+    path = os.environ.get("FAKE_CALLS")
+    if not path:
+        return 0
+    with open(path, "a", encoding="utf-8") as fh:
+        fh.write(f"{phase} {Path(run_dir).name}\n")
+    return sum(1 for line in Path(path).read_text().splitlines() if line.startswith(phase))
+
+
+def _write(path: Path, data: dict) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    with h5py.File(tmp, "w") as fh:
+        for key, value in data.items():
+            fh.create_dataset(key, data=np.asarray(value), track_times=False)
+    tmp.replace(path)
+
+
+def read_results(run_dir: Path) -> dict:
+    """Read ``result.h5`` of a fake run (the same keys the real reader returns)."""
+    with h5py.File(Path(run_dir) / "result.h5", "r") as fh:
+        return {k: fh[k][()] for k in fh}
+
+
+def fake_bed(config, run_dir, progress=None) -> dict:
+    _log("bed", run_dir)
+    rng = np.random.default_rng(config.seed)
+    bed = {
+        "mass": 1478.0 + rng.normal(0, 2),
+        "clumps": float(8990 + rng.integers(-12, 12)),
+        "height": 0.295 + rng.normal(0, 0.0005),
+        "porosity": 0.402 + rng.normal(0, 0.001),
+        "porosity_interior": 0.395 + rng.normal(0, 0.001),
+        "coordination": 5.1 + rng.normal(0, 0.05),
+    }
+    if progress:
+        progress(0.5, "rainfall")
+    _write(Path(run_dir) / "checkpoint.h5", {"seed": config.seed})
+    _write(Path(run_dir) / "result.h5", bed)
+    return {k: float(v) for k, v in bed.items()}
+
+
+def fake_placement(config, run_dir, bed_dir, progress=None) -> dict:
+    _log("placement", run_dir)
+    assert (Path(bed_dir) / "checkpoint.h5").exists(), "bed checkpoint missing"
+    _write(Path(run_dir) / "checkpoint.h5", {"seed": config.seed, "z0": 0.3})
+    _write(Path(run_dir) / "result.h5", {"placed": 1.0})
+    return {"sleeper_z": 0.3}
+
+
+def load_results(config) -> dict:
+    """Deterministic fake measurements for a load run of ``config``."""
+    lc = config.loading
+    rng = np.random.default_rng(config.seed * 1000 + int(lc.fmax))
+    n_cyc, f = lc.cycles, lc.frequency
+    t = np.linspace(0.0, n_cyc / f, 40 * n_cyc + 1)
+    force = lc.fmin + 0.5 * (lc.fmax - lc.fmin) * (1 - np.cos(2 * np.pi * f * t))
+    contacts = np.round(30 + 40 * (force - lc.fmin) / 35e3 + rng.normal(0, 1, t.size))
+    k = np.arange(n_cyc + 1)
+    sample_time = np.concatenate([k / f, (k[:-1] + 0.5) / f])
+    sample_cycle = np.concatenate([k, k[:-1]])
+    is_max = np.concatenate([np.zeros(n_cyc + 1), np.ones(n_cyc)])
+    order = np.argsort(sample_time)
+    sample_time, sample_cycle, is_max = sample_time[order], sample_cycle[order], is_max[order]
+    s_force = lc.fmin + is_max * (lc.fmax - lc.fmin)
+    half = config.sleeper.length / 2
+    x = np.linspace(-half, half, config.sleeper.stations)
+    rail = half - config.placement.railhead_offset
+    shape = np.exp(-((np.abs(x) - rail) ** 2) / 0.1)
+    settle = 1e-4 * np.log1p(sample_time * f) * lc.fmax / 40e3
+    z = 0.3 - settle[:, None] - 2e-4 * (s_force / 40e3)[:, None] * shape[None, :]
+    nb = lc.pressure_bins
+    xb = -half + (np.arange(nb) + 0.5) * (2 * half / nb)
+    area = (2 * half / nb) * config.sleeper.width
+    weights = 1 + np.exp(-((np.abs(xb) - rail) ** 2) / 0.1)
+    weights /= weights.sum()
+    applied = 2 * s_force + 730.0
+    pressure = (applied[:, None] * weights[None, :]) / area
+    out = {
+        "time": t,
+        "contacts": contacts,
+        "load_left": force,
+        "load_right": force,
+        "sleeper_kinetic": 1e-3 * np.sin(2 * np.pi * f * t) ** 2,
+        "sample_time": sample_time,
+        "sample_cycle": sample_cycle,
+        "sample_is_max": is_max,
+        "sample_contacts": np.round(30 + 40 * (s_force - lc.fmin) / 35e3),
+        "deflection_x": x,
+        "deflection_z": z,
+        "pressure_x": xb,
+        "pressure": pressure,
+        "settlement_left": settle * 1.1,
+        "settlement_right": settle * 0.9,
+        "force_contacts": applied * (1 + 0.02 * rng.normal(size=applied.size)),
+        "force_applied": applied,
+        "contact_area_fraction": 0.1 + 0.1 * is_max,
+        "wall_time": 1.0,
+    }
+    assert set(out) == set(RESULT_KEYS["load"])
+    return out
+
+
+def fake_load(config, run_dir, placed_dir, progress=None) -> dict:
+    calls = _log("load", run_dir)
+    assert (Path(placed_dir) / "checkpoint.h5").exists(), "placement checkpoint missing"
+    ck = Path(run_dir) / "checkpoint.h5"
+    resumed = ck.exists()
+    if not resumed:
+        _write(ck, {"cycle": 1})
+        kill_at = int(os.environ.get("FAKE_KILL_LOAD_AT", "0"))
+        if kill_at and calls == kill_at:
+            os._exit(9)  # killed mid-run: a checkpoint exists, no result, status still "running"
+    if progress:
+        progress(3, 4)
+    _write(Path(run_dir) / "result.h5", load_results(config))
+    return {"fmax": config.loading.fmax, "resumed": resumed}
+
+
+RUNNERS = {"bed": fake_bed, "placement": fake_placement, "load": fake_load}

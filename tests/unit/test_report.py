@@ -1,0 +1,99 @@
+"""Report: every figure (thesis figs. 28-39 + table 7), Markdown tables and bed statistics.
+
+Results come from the fake phase runners through HDF5 and a ``read_results``-style reader
+(the real small-preset runs are exercised in tests/regression/test_studies_expand.py when
+the physics phases exist).
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(Path(__file__).parents[1]))
+import study_fakes  # noqa: E402
+
+from sleeperstudy.config.study import load_study  # noqa: E402
+from sleeperstudy.io.netcdf import build_dataset  # noqa: E402
+from sleeperstudy.report import make_report  # noqa: E402
+from sleeperstudy.report.summary import describe, t975  # noqa: E402
+from sleeperstudy.study.executors import run_local  # noqa: E402
+from sleeperstudy.study.graph import build_graph  # noqa: E402
+from sleeperstudy.study.store import RunStore  # noqa: E402
+
+STUDIES = Path(__file__).parents[2] / "studies"
+FIGURES = [
+    "fig28_contacts_time.png",
+    "fig29_deflection_min.png",
+    "fig30_deflection_max.png",
+    "fig31_settlement.png",
+    "fig32_pressure_min.png",
+    "fig33_pressure_max.png",
+    "fig34_beds_contacts_time.png",
+    "fig35_beds_contacts_extremes.png",
+    "fig36_beds_settlement.png",
+    "fig37_amplitude_contacts.png",
+    "fig38_amplitude_settlement.png",
+    "fig39_amplitude_pressure.png",
+    "table7_beds.png",
+]
+
+
+@pytest.fixture(scope="module")
+def quick_report(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("report")
+    study = load_study(STUDIES / "quick.toml")
+    graph, store = build_graph(study.expand()), RunStore(tmp / "runs")
+    assert run_local(graph, store, study_fakes.RUNNERS, workers=1).ok
+    ds = build_dataset(graph, store, read=study_fakes.read_results, study=study)
+    return tmp / "out", make_report(ds, tmp / "out", title="Study quick")
+
+
+def test_every_figure_is_written_as_a_png(quick_report):
+    out, result = quick_report
+    assert [Path(f).name for f in result["figures"]] == FIGURES
+    for name in FIGURES:
+        data = (out / name).read_bytes()
+        assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000, name
+    assert (out / "results.nc").exists()
+
+
+def test_groupings_follow_the_thesis(quick_report):
+    _, result = quick_report
+    assert result["reference"] == "bed 1, 40 kN"
+    assert result["repeatability_beds"] == [1, 2]
+    assert result["amplitudes_kN"] == [30.0, 40.0]
+
+
+def test_summary_tables_put_our_numbers_next_to_the_thesis(quick_report):
+    out, result = quick_report
+    md = (out / "summary.md").read_text()
+    for needle in (
+        "thesis table 7",
+        "| thesis bed 1 | 1476 | 294.5 | 8979 | 0.4043 |",
+        "about 30 at 5 kN, 70 at 40 kN",
+        "84.01 kN against 80.73 kN (4.06 %)",
+        "95 % interval of the mean",
+        "![fig39_amplitude_pressure.png]",
+    ):
+        assert needle in md, needle  # fmt: skip
+    assert "preset `small`" in md  # the warning that thesis values are not comparable
+    run = result["runs"]["bed 2, 40 kN"]
+    assert run["contacts_max_last"] == 70 and run["contacts_min_last"] == 30
+    assert run["force_applied_peak"] == pytest.approx(2 * 40e3 + 730.0)
+    stats = result["bed_statistics"]["bed_porosity"]
+    assert stats["n"] == 2 and stats["ci95_low"] < stats["mean"] < stats["ci95_high"]
+
+
+def test_describe_matches_hand_computed_statistics():
+    s = describe([1.0, 2.0, 3.0, 4.0, float("nan")])
+    assert s["n"] == 4 and s["mean"] == 2.5
+    assert s["std"] == pytest.approx(np.std([1, 2, 3, 4], ddof=1))
+    assert s["se"] == pytest.approx(s["std"] / 2)
+    assert s["ci95_high"] - s["mean"] == pytest.approx(3.182 * s["se"])
+    assert math.isnan(describe([5.0])["std"]) and describe([])["n"] == 0
+    assert t975(1) == 12.706 and t975(100) == 1.96
