@@ -74,9 +74,13 @@ def bench(
 
 
 def _register_phase_commands() -> None:
-    from .phase_cmds import prepare_bed_command
+    from .phase_cmds import load_command, prepare_bed_command
 
     app.command("prepare-bed")(prepare_bed_command)
+    app.command("load")(load_command)
+    from .calibrate import calibrate_command
+
+    app.command("calibrate")(calibrate_command)
 
 
 _register_phase_commands()

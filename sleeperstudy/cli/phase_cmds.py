@@ -122,9 +122,53 @@ def prepare_bed_command(
         cfg = _config(preset, seed, over)
         t0 = time.time()
         s, key = run_phase("bed", cfg, store, quiet=json_out)
+        interior = s.get("porosity_interior")
         human = (
             f"bed {key} (seed {seed}, {preset}): {s['clumps']} clumps, {s['mass']:.1f} kg, "
-            f"height {1e3 * s['height']:.1f} mm, porosity {s['porosity']:.4f} (interior {s['porosity_interior']:.4f}), "
+            f"height {1e3 * s['height']:.1f} mm, porosity {s['porosity']:.4f} "
+            f"(interior {'n/a' if interior is None else f'{interior:.4f}'}), "
             f"coordination {s['coordination']:.2f}; {s['wall_time']:.0f} s wall ({time.time() - t0:.0f} s this call)"
+        )
+        emit(s | {"run": key}, json_out, human)
+
+
+def load_command(
+    seed: int = typer.Option(1, "--seed", help="bed seed (>= 0)"),
+    fmax: float = typer.Option(40.0, "--fmax", help="peak force per railhead [kN] (thesis: 30, 40, 50)"),
+    cycles: int | None = typer.Option(None, "--cycles", min=1, help="load cycles (default: the preset's)"),
+    preset: str = typer.Option("thesis", "--preset", help="thesis or small"),
+    store: Path = typer.Option(Path("runs"), "--store", help="run store folder"),
+    sets: list[str] = typer.Option(None, "--set", help="override a config field: FIELD=VALUE (repeatable)"),
+    threads: int | None = typer.Option(None, "--threads", min=1, help="numba threads"),
+    json_out: bool = typer.Option(False, "--json", help="print the summary as JSON"),
+):
+    """Cyclic loading of a placed sleeper; runs the bed and the placement first if missing."""
+    with clean_errors():
+        if seed < 0:
+            raise UserError(f"--seed: {seed} -- must be >= 0")
+        if fmax <= 0:
+            raise UserError(f"--fmax: {fmax} kN -- must be > 0")
+        over = parse_sets(sets)
+        over["loading.fmax"] = fmax * 1e3
+        if cycles is not None:
+            over["loading.cycles"] = cycles
+        if threads:
+            over["numerics.threads"] = threads
+        cfg = _config(preset, seed, over)
+        s, key = run_phase("load", cfg, store, quiet=json_out)
+
+        def fmt(v, scale=1.0, spec=".1f"):
+            return "n/a" if v is None else format(v * scale, spec)
+
+        human = "\n".join(
+            [
+                f"load {key} (seed {seed}, F_max {fmax:g} kN, {s['cycles']} cycles, {preset})",
+                f"  settlement after {s['cycles']} cycles: left {fmt(s['settlement_left'], 1e3, '.2f')} mm, "
+                f"right {fmt(s['settlement_right'], 1e3, '.2f')} mm",
+                f"  sleeper-ballast contacts: {fmt(s['contacts_at_min'])} at F_min, {fmt(s['contacts_at_max'])} at F_max",
+                f"  force balance at F_max: {fmt(s['force_balance_offset_at_max'], 100, '+.2f')} % "
+                f"({fmt(s['force_contacts_at_last_max'], 1e-3, '.2f')} vs {fmt(s['force_applied_at_last_max'], 1e-3, '.2f')} kN)",
+                f"  wall time: {s['wall_time']:.0f} s",
+            ]
         )
         emit(s | {"run": key}, json_out, human)

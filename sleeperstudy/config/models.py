@@ -179,7 +179,7 @@ def preset(name: str) -> RunConfig:
             ballast=Material(E=3e9, nu=0.2, mu=0.45, rho=2660.0),
             clump=Clump(scale=1.6),
             rainfall=Rainfall(
-                height=0.8, E=0.3e9, settle_max_time=2.0, vib_burst_time=0.1, vib_relax=0.1, settle_ke_per_clump=1e-4
+                height=0.8, E=0.3e9, settle_max_time=1.5, vib_burst_time=0.1, vib_relax=0.1, settle_ke_per_clump=3e-4
             ),
             compaction=Compaction(
                 plate_speed=0.1, cycles=1, relax_material=0.05, relax_before_trim=0.05, relax_final=0.05

@@ -1,8 +1,8 @@
 """Step loops with a PFM sleeper: links only (cantilever, calibration) and coupled to ballast.
 
 Each step, in order: walls move, ballast pair and sphere/wall forces (coupled loop only),
-link forces, sphere-vs-sleeper contacts (coupled only; they add to ``spheres.force/torque``
-and leave the node reactions in ``cforce/ctorque``), node gather (``fext/text`` of every node =
+sphere-vs-sleeper contacts (coupled only; they add to ``spheres.force/torque`` and leave the
+node reactions in ``cforce/ctorque``), link forces and node gather (``fext/text`` of every node =
 links + contact reactions + prescribed load), then the shared integrator and ``check_step``.
 """
 
@@ -13,7 +13,7 @@ from .advance import check_step
 from .integrate import integrate_bodies
 from .pair_forces import pair_forces
 from .pfm_contacts import node_displacement2, sleeper_contacts
-from .pfm_links import BLOCK, _gather_block, _link_block, gather_nodes, load_signal
+from .pfm_links import gather_range, link_range, load_signal
 from .sphere_forces import sphere_forces
 from .state import OK, P_DAMPING, P_DT, P_GX, P_GY, P_GZ, REBUILD
 from .walls import move_walls, sum_wall_forces
@@ -36,71 +36,111 @@ def integrate_nodes(bodies, params):
     dem.integrate, so a state can move between the two integrators.
     Returns (max speed, any non-finite).
     """
+    # unpack once: array fields read through a namedtuple inside a loop are reloaded every time
+    b_angmom = bodies.angmom
+    b_blocked = bodies.blocked
+    b_fext = bodies.fext
+    b_inertia = bodies.inertia
+    b_mass = bodies.mass
+    b_omega = bodies.omega
+    b_pos = bodies.pos
+    b_quat = bodies.quat
+    b_text = bodies.text
+    b_vel = bodies.vel
     dt = params[P_DT]
     lam = params[P_DAMPING]
-    g = (params[P_GX], params[P_GY], params[P_GZ])
+    g0, g1, g2 = params[P_GX], params[P_GY], params[P_GZ]
     speed_max = 0.0
     bad = 0
     for b in range(bodies.mass.shape[0]):
-        m = bodies.mass[b]
-        mask = bodies.blocked[b]
+        m = b_mass[b]
+        mask = b_blocked[b]
         for k in range(3):
             if mask & (1 << k):
                 continue
-            a = (bodies.fext[b, k] + m * g[k]) / m
-            v = bodies.vel[b, k]
+            gk = g0 if k == 0 else (g1 if k == 1 else g2)
+            a = (b_fext[b, k] + m * gk) / m
+            v = b_vel[b, k]
             if lam > 0.0:
                 a *= 1.0 - lam * _sign(a * (v + 0.5 * dt * a))
             v += a * dt
-            bodies.vel[b, k] = v
-            bodies.pos[b, k] += v * dt
+            b_vel[b, k] = v
+            b_pos[b, k] += v * dt
         if not (mask & 8):
-            inertia = bodies.inertia[b, 0]
-            L0 = inertia * bodies.omega[b, 0]
-            L1 = inertia * bodies.omega[b, 1]
-            L2 = inertia * bodies.omega[b, 2]
-            T0, T1, T2 = bodies.text[b, 0], bodies.text[b, 1], bodies.text[b, 2]
+            inertia = b_inertia[b, 0]
+            L0 = inertia * b_omega[b, 0]
+            L1 = inertia * b_omega[b, 1]
+            L2 = inertia * b_omega[b, 2]
+            T0, T1, T2 = b_text[b, 0], b_text[b, 1], b_text[b, 2]
             if lam > 0.0:
-                T0 *= 1.0 - lam * _sign(T0 * bodies.omega[b, 0])
-                T1 *= 1.0 - lam * _sign(T1 * bodies.omega[b, 1])
-                T2 *= 1.0 - lam * _sign(T2 * bodies.omega[b, 2])
+                T0 *= 1.0 - lam * _sign(T0 * b_omega[b, 0])
+                T1 *= 1.0 - lam * _sign(T1 * b_omega[b, 1])
+                T2 *= 1.0 - lam * _sign(T2 * b_omega[b, 2])
             L0 += T0 * dt
             L1 += T1 * dt
             L2 += T2 * dt
-            w0, w1, w2 = L0 / inertia, L1 / inertia, L2 / inertia
-            wn = math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
-            qw, qx, qy, qz = bodies.quat[b, 0], bodies.quat[b, 1], bodies.quat[b, 2], bodies.quat[b, 3]
-            if wn > 0.0:
-                half = 0.5 * wn * dt
-                sh = math.sin(half) / wn
-                cw, cx, cy, cz = math.cos(half), sh * w0, sh * w1, sh * w2
+            inv_i = 1.0 / inertia
+            w0, w1, w2 = L0 * inv_i, L1 * inv_i, L2 * inv_i
+            qw, qx, qy, qz = b_quat[b, 0], b_quat[b, 1], b_quat[b, 2], b_quat[b, 3]
+            h2 = 0.25 * dt * dt * (w0 * w0 + w1 * w1 + w2 * w2)  # (half angle)^2
+            if h2 > 0.0:
+                if h2 < 1e-6:
+                    # cos h and sin(h)/h by their series: exact to round-off for h < 1e-3
+                    cw = 1.0 - h2 * (0.5 - h2 / 24.0)
+                    sh = 0.5 * dt * (1.0 - h2 * (1.0 / 6.0 - h2 / 120.0))
+                else:
+                    half = math.sqrt(h2)
+                    cw = math.cos(half)
+                    sh = 0.5 * dt * math.sin(half) / half
+                cx, cy, cz = sh * w0, sh * w1, sh * w2
                 # q <- dq q (turn about the world axis omega)
                 nw = cw * qw - cx * qx - cy * qy - cz * qz
                 nx = cw * qx + cx * qw + cy * qz - cz * qy
                 ny = cw * qy - cx * qz + cy * qw + cz * qx
                 nz = cw * qz + cx * qy - cy * qx + cz * qw
                 nq = math.sqrt(nw * nw + nx * nx + ny * ny + nz * nz)
-                qw, qx, qy, qz = nw / nq, nx / nq, ny / nq, nz / nq
-                bodies.quat[b, 0] = qw
-                bodies.quat[b, 1] = qx
-                bodies.quat[b, 2] = qy
-                bodies.quat[b, 3] = qz
-            bodies.omega[b, 0] = w0
-            bodies.omega[b, 1] = w1
-            bodies.omega[b, 2] = w2
+                inv = 1.0 / nq
+                qw, qx, qy, qz = nw * inv, nx * inv, ny * inv, nz * inv
+                b_quat[b, 0] = qw
+                b_quat[b, 1] = qx
+                b_quat[b, 2] = qy
+                b_quat[b, 3] = qz
+            b_omega[b, 0] = w0
+            b_omega[b, 1] = w1
+            b_omega[b, 2] = w2
             # body-frame L = q^* L q
             t0 = 2.0 * (-qy * L2 + qz * L1)
             t1 = 2.0 * (-qz * L0 + qx * L2)
             t2 = 2.0 * (-qx * L1 + qy * L0)
-            bodies.angmom[b, 0] = L0 + qw * t0 + (-qy * t2 + qz * t1)
-            bodies.angmom[b, 1] = L1 + qw * t1 + (-qz * t0 + qx * t2)
-            bodies.angmom[b, 2] = L2 + qw * t2 + (-qx * t1 + qy * t0)
-        vx, vy, vz = bodies.vel[b, 0], bodies.vel[b, 1], bodies.vel[b, 2]
-        sp = math.sqrt(vx * vx + vy * vy + vz * vz)
-        if not math.isfinite(sp + bodies.pos[b, 0] + bodies.pos[b, 1] + bodies.pos[b, 2]):
+            b_angmom[b, 0] = L0 + qw * t0 + (-qy * t2 + qz * t1)
+            b_angmom[b, 1] = L1 + qw * t1 + (-qz * t0 + qx * t2)
+            b_angmom[b, 2] = L2 + qw * t2 + (-qx * t1 + qy * t0)
+        vx, vy, vz = b_vel[b, 0], b_vel[b, 1], b_vel[b, 2]
+        sp2 = vx * vx + vy * vy + vz * vz
+        if not math.isfinite(sp2 + b_pos[b, 0] + b_pos[b, 1] + b_pos[b, 2]):
             bad = 1
-        speed_max = max(speed_max, sp)
-    return speed_max, bad
+        speed_max = max(speed_max, sp2)
+    return math.sqrt(speed_max), bad
+
+
+@jit
+def sleeper_internal(bodies, links, loads, t, cforce, ctorque):
+    """Link forces, then every node's fext/text = links + (cforce, ctorque) + prescribed load.
+
+    Serial: 366 links and 124 nodes take microseconds, less than waking a thread team.
+    Returns the number of links that changed state (broke or lost cohesion).
+    """
+    changed = link_range(0, links.bi.shape[0], bodies, links)
+    fext = bodies.fext
+    text = bodies.text
+    gather_range(0, links.node_body.shape[0], links, fext, text, cforce, ctorque)
+    F = load_signal(t, loads.signal)
+    for q in range(loads.node.shape[0]):
+        b = links.node_body[loads.node[q]]
+        s = F * loads.factor[loads.group[q]]
+        for k in range(3):
+            fext[b, k] += s * loads.share[q, k]
+    return changed
 
 
 @jit
@@ -115,21 +155,8 @@ def advance_sleeper_only(bodies, links, loads, cforce, ctorque, params, clock, s
     n = 0
     status = OK
     changed = 0
-    nbl = (links.bi.shape[0] + BLOCK - 1) // BLOCK
-    nbn = (links.node_body.shape[0] + BLOCK - 1) // BLOCK
-    fext = bodies.fext
-    text = bodies.text
     while n < max_steps and clock[0] < t_end - 0.5 * dt:
-        for c in range(nbl):
-            changed += _link_block(c, bodies, links)
-        for c in range(nbn):
-            _gather_block(c, links, fext, text, cforce, ctorque)
-        F = load_signal(clock[0], loads.signal)
-        for q in range(loads.node.shape[0]):
-            b = links.node_body[loads.node[q]]
-            s = F * loads.factor[loads.group[q]]
-            for k in range(3):
-                fext[b, k] += s * loads.share[q, k]
+        changed += sleeper_internal(bodies, links, loads, clock[0], cforce, ctorque)
         speed, bad = integrate_nodes(bodies, params)
         clock[0] += dt
         step[0] += 1
@@ -157,9 +184,8 @@ def advance_coupled(bodies, spheres, pairs, walls, mats, params, links, loads, s
         move_walls(walls, clock[0])
         ov = pair_forces(bodies, spheres, pairs, mats, params)
         ov = max(ov, sphere_forces(bodies, spheres, pairs, walls, mats, params))
-        changed += link_forces(bodies, links)
         ov = max(ov, sleeper_contacts(bodies, spheres, mats, params, sc))
-        gather_nodes(bodies, links, loads, clock[0], sc.cforce, sc.ctorque)
+        changed += sleeper_internal(bodies, links, loads, clock[0], sc.cforce, sc.ctorque)
         disp2, speed, bad = integrate_bodies(bodies, spheres, params)
         clock[0] += dt
         step[0] += 1

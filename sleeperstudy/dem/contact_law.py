@@ -42,10 +42,10 @@ def damping_ratio_from_restitution(e):
 
 
 @jit
-def contact_force(fs, n0, n1, n2, dv0, dv1, dv2, spin_n, overlap, kn, ks, cn, mu, dt):
-    """Advance the Cundall-Strack shear spring ``fs`` (in place) and return the force on i.
+def shear_and_normal(fs0, fs1, fs2, n0, n1, n2, dv0, dv1, dv2, spin_n, overlap, kn, ks, cn, mu, dt):
+    """Advance the Cundall-Strack shear spring (fs0, fs1, fs2) and return the force on i.
 
-    fs      : (3,) shear force on i, stored between steps [N]; rotated with the contact frame
+    fs      : shear force on i, stored between steps [N]; rotated with the contact frame
     n       : contact normal, i -> j
     dv      : velocity of i's contact point minus j's [m/s]
     spin_n  : mean spin of the two bodies about n [rad/s] (twists the frame)
@@ -54,10 +54,10 @@ def contact_force(fs, n0, n1, n2, dv0, dv1, dv2, spin_n, overlap, kn, ks, cn, mu
          about n (frame twist);
       2. fs <- fs - ks dus, dus = dv_t dt;
       3. f_n = kn overlap + cn v_approach, Coulomb cap |fs| <= mu max(f_n, 0).
-    Returns (f0, f1, f2, f_n, sliding).
+    Scalars in and out (no array views in hot loops). Returns
+    (f0, f1, f2, f_n, new fs0, fs1, fs2, sliding).
     """
     # 1. frame rotation
-    fs0, fs1, fs2 = fs[0], fs[1], fs[2]
     old = math.sqrt(fs0 * fs0 + fs1 * fs1 + fs2 * fs2)
     if old > 0.0:
         p = fs0 * n0 + fs1 * n1 + fs2 * n2
@@ -97,7 +97,16 @@ def contact_force(fs, n0, n1, n2, dv0, dv1, dv2, spin_n, overlap, kn, ks, cn, mu
         fs0 *= s
         fs1 *= s
         fs2 *= s
-    fs[0] = fs0
-    fs[1] = fs1
-    fs[2] = fs2
-    return fs0 - f_n * n0, fs1 - f_n * n1, fs2 - f_n * n2, f_n, sliding
+    return fs0 - f_n * n0, fs1 - f_n * n1, fs2 - f_n * n2, f_n, fs0, fs1, fs2, sliding
+
+
+@jit
+def contact_force(fs, n0, n1, n2, dv0, dv1, dv2, spin_n, overlap, kn, ks, cn, mu, dt):
+    """:func:`shear_and_normal` on a (3,) shear-force array updated in place.
+
+    Returns (f0, f1, f2, f_n, sliding).
+    """
+    f0, f1, f2, f_n, fs[0], fs[1], fs[2], sliding = shear_and_normal(
+        fs[0], fs[1], fs[2], n0, n1, n2, dv0, dv1, dv2, spin_n, overlap, kn, ks, cn, mu, dt
+    )
+    return f0, f1, f2, f_n, sliding

@@ -2,15 +2,16 @@
 
 Rotation (Dullweber, Reich & Leimkuhler 1997, "NO_SQUISH"-style splitting): the torque
 kicks the body-frame angular momentum L_b, then the free rotor is advanced by the sequence
-of exact principal-axis rotations x(h/2) y(h/2) z(h) y(h/2) x(h/2). Each sub-rotation
-preserves |L| and the rotational energy exactly, so an undamped aspherical clump keeps its
-energy; spheres and sleeper nodes (isotropic inertia) reduce to plain spin.
+of exact principal-axis rotations x(h/2) y(h/2) z(h) y(h/2) x(h/2). The splitting is
+symplectic and time-reversible: |L| is kept exactly and the rotational energy to O(dt^2)
+without drift, so an undamped aspherical clump keeps its energy; spheres and sleeper nodes
+(isotropic inertia) reduce to exact plain spin.
 """
 
 import math
 
 from ._jit import auto, dual, jit, prange
-from .quaternion import rotate, rotate_inverse, turn_about_body_axis
+from .quaternion import rotate, rotate4
 from .state import P_DAMPING, P_DT, P_GX, P_GY, P_GZ
 
 
@@ -20,93 +21,140 @@ def _sign(x):
 
 
 @jit
-def _free_rotor_axis(q, L, inertia, axis, h):
-    """Exact rotation about principal axis ``axis`` for time h (in place on q and L)."""
-    phi = h * L[axis] / inertia[axis]
+def _rotor_step(q0, q1, q2, q3, L0, L1, L2, I0, I1, I2, axis, h):
+    """Flow of the part L_axis^2 / (2 I_axis) of the rotor Hamiltonian for time h: a
+    rotation about the principal axis by phi = h L_axis / I_axis; a world-fixed L appears
+    turned by -phi in the body frame. The angle enters through its rational (Cayley)
+    half-angle form, t = tan(phi'/4) = phi/4, which keeps the map exactly orthogonal and
+    time-reversible with no trigonometric calls (phi' = phi (1 - phi^2/48 + ...); phi is
+    ~1e-4 here). Scalars in and out."""
+    if axis == 0:
+        phi = h * L0 / I0
+    elif axis == 1:
+        phi = h * L1 / I1
+    else:
+        phi = h * L2 / I2
     if phi == 0.0:
-        return
-    turn_about_body_axis(q, axis, phi)
-    c = math.cos(phi)
-    s = math.sin(phi)
-    a = (axis + 1) % 3
-    b = (axis + 2) % 3
-    la = L[a]
-    lb = L[b]
-    # a world-fixed L appears turned by -phi in the body frame
-    L[a] = c * la + s * lb
-    L[b] = -s * la + c * lb
+        return q0, q1, q2, q3, L0, L1, L2
+    t = 0.25 * phi
+    d = 1.0 / (1.0 + t * t)
+    ch = (1.0 - t * t) * d  # cos(phi'/2)
+    sh = 2.0 * t * d  # sin(phi'/2)
+    c = ch * ch - sh * sh  # cos(phi')
+    s = 2.0 * sh * ch  # sin(phi')
+    if axis == 0:
+        q = (q0 * ch - q1 * sh, q1 * ch + q0 * sh, q2 * ch + q3 * sh, q3 * ch - q2 * sh)
+        return q[0], q[1], q[2], q[3], L0, c * L1 + s * L2, -s * L1 + c * L2
+    if axis == 1:
+        q = (q0 * ch - q2 * sh, q1 * ch - q3 * sh, q2 * ch + q0 * sh, q3 * ch + q1 * sh)
+        return q[0], q[1], q[2], q[3], -s * L2 + c * L0, L1, c * L2 + s * L0
+    q = (q0 * ch - q3 * sh, q1 * ch + q2 * sh, q2 * ch - q1 * sh, q3 * ch + q0 * sh)
+    return q[0], q[1], q[2], q[3], c * L0 + s * L1, -s * L0 + c * L1, L2
 
 
 @jit
-def _integrate_body(b, bodies, spheres, dt, lam, g0, g1, g2):
-    """One step of body b; returns (its spheres' max displacement^2, speed, non-finite)."""
-    m = bodies.mass[b]
-    F0 = bodies.fext[b, 0] + m * g0
-    F1 = bodies.fext[b, 1] + m * g1
-    F2 = bodies.fext[b, 2] + m * g2
-    T0 = bodies.text[b, 0]
-    T1 = bodies.text[b, 1]
-    T2 = bodies.text[b, 2]
-    for s in range(bodies.first_sphere[b], bodies.first_sphere[b + 1]):
-        F0 += spheres.force[s, 0]
-        F1 += spheres.force[s, 1]
-        F2 += spheres.force[s, 2]
-        T0 += spheres.torque[s, 0]
-        T1 += spheres.torque[s, 1]
-        T2 += spheres.torque[s, 2]
-    mask = bodies.blocked[b]
-    F = (F0, F1, F2)
-    for k in range(3):
-        if mask & (1 << k):
-            continue
-        a = F[k] / m
-        v = bodies.vel[b, k]
-        if lam > 0.0:
-            a *= 1.0 - lam * _sign(a * (v + 0.5 * dt * a))
-        v += a * dt
-        bodies.vel[b, k] = v
-        bodies.pos[b, k] += v * dt
-    q = bodies.quat[b]
-    if not (mask & 8):
-        w = bodies.omega[b]
-        if lam > 0.0:
-            T0 *= 1.0 - lam * _sign(T0 * w[0])
-            T1 *= 1.0 - lam * _sign(T1 * w[1])
-            T2 *= 1.0 - lam * _sign(T2 * w[2])
-        L = bodies.angmom[b]
-        I = bodies.inertia[b]
-        tb0, tb1, tb2 = rotate_inverse(q, T0, T1, T2)
-        L[0] += tb0 * dt
-        L[1] += tb1 * dt
-        L[2] += tb2 * dt
-        _free_rotor_axis(q, L, I, 0, 0.5 * dt)
-        _free_rotor_axis(q, L, I, 1, 0.5 * dt)
-        _free_rotor_axis(q, L, I, 2, dt)
-        _free_rotor_axis(q, L, I, 1, 0.5 * dt)
-        _free_rotor_axis(q, L, I, 0, 0.5 * dt)
-        nq = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
-        q[0] /= nq
-        q[1] /= nq
-        q[2] /= nq
-        q[3] /= nq
-        w[0], w[1], w[2] = rotate(q, L[0] / I[0], L[1] / I[1], L[2] / I[2])
-    vx, vy, vz = bodies.vel[b, 0], bodies.vel[b, 1], bodies.vel[b, 2]
-    sp = math.sqrt(vx * vx + vy * vy + vz * vz)
-    finite = math.isfinite(sp + bodies.pos[b, 0] + bodies.pos[b, 1] + bodies.pos[b, 2])
-    body_disp2 = 0.0
-    for s in range(bodies.first_sphere[b], bodies.first_sphere[b + 1]):
-        o0, o1, o2 = rotate(q, spheres.offset[s, 0], spheres.offset[s, 1], spheres.offset[s, 2])
-        y0 = bodies.pos[b, 0] + o0
-        y1 = bodies.pos[b, 1] + o1
-        y2 = bodies.pos[b, 2] + o2
-        spheres.pos[s, 0] = y0
-        spheres.pos[s, 1] = y1
-        spheres.pos[s, 2] = y2
-        e0 = y0 - spheres.ref_pos[s, 0]
-        e1 = y1 - spheres.ref_pos[s, 1]
-        e2 = y2 - spheres.ref_pos[s, 2]
-        body_disp2 = max(body_disp2, e0 * e0 + e1 * e1 + e2 * e2)
-    return body_disp2, sp, 0 if finite else 1
+def _integrate_block(lo, hi, bodies, spheres, dt, lam, g0, g1, g2):
+    """Bodies lo .. hi-1; returns (their spheres' max displacement^2, max speed, non-finite)."""
+    pos = bodies.pos
+    vel = bodies.vel
+    quat = bodies.quat
+    angmom = bodies.angmom
+    omega = bodies.omega
+    mass = bodies.mass
+    inertia = bodies.inertia
+    blocked = bodies.blocked
+    fext = bodies.fext
+    text = bodies.text
+    first = bodies.first_sphere
+    sforce = spheres.force
+    storque = spheres.torque
+    offset = spheres.offset
+    spos = spheres.pos
+    ref = spheres.ref_pos
+    disp2_max = 0.0
+    speed_max = 0.0
+    bad = 0
+    for b in range(lo, hi):
+        m = mass[b]
+        F0 = fext[b, 0] + m * g0
+        F1 = fext[b, 1] + m * g1
+        F2 = fext[b, 2] + m * g2
+        T0 = text[b, 0]
+        T1 = text[b, 1]
+        T2 = text[b, 2]
+        for s in range(first[b], first[b + 1]):
+            F0 += sforce[s, 0]
+            F1 += sforce[s, 1]
+            F2 += sforce[s, 2]
+            T0 += storque[s, 0]
+            T1 += storque[s, 1]
+            T2 += storque[s, 2]
+        mask = blocked[b]
+        for k in range(3):
+            if mask & (1 << k):
+                continue
+            a = (F0 if k == 0 else (F1 if k == 1 else F2)) / m
+            v = vel[b, k]
+            if lam > 0.0:
+                a *= 1.0 - lam * _sign(a * (v + 0.5 * dt * a))
+            v += a * dt
+            vel[b, k] = v
+            pos[b, k] += v * dt
+        q0, q1, q2, q3 = quat[b, 0], quat[b, 1], quat[b, 2], quat[b, 3]
+        if not (mask & 8):
+            if lam > 0.0:
+                T0 *= 1.0 - lam * _sign(T0 * omega[b, 0])
+                T1 *= 1.0 - lam * _sign(T1 * omega[b, 1])
+                T2 *= 1.0 - lam * _sign(T2 * omega[b, 2])
+            I0, I1, I2 = inertia[b, 0], inertia[b, 1], inertia[b, 2]
+            tb0, tb1, tb2 = rotate4(q0, -q1, -q2, -q3, T0, T1, T2)
+            L0 = angmom[b, 0] + tb0 * dt
+            L1 = angmom[b, 1] + tb1 * dt
+            L2 = angmom[b, 2] + tb2 * dt
+            h = 0.5 * dt
+            q0, q1, q2, q3, L0, L1, L2 = _rotor_step(q0, q1, q2, q3, L0, L1, L2, I0, I1, I2, 0, h)
+            q0, q1, q2, q3, L0, L1, L2 = _rotor_step(q0, q1, q2, q3, L0, L1, L2, I0, I1, I2, 1, h)
+            q0, q1, q2, q3, L0, L1, L2 = _rotor_step(q0, q1, q2, q3, L0, L1, L2, I0, I1, I2, 2, dt)
+            q0, q1, q2, q3, L0, L1, L2 = _rotor_step(q0, q1, q2, q3, L0, L1, L2, I0, I1, I2, 1, h)
+            q0, q1, q2, q3, L0, L1, L2 = _rotor_step(q0, q1, q2, q3, L0, L1, L2, I0, I1, I2, 0, h)
+            nq = math.sqrt(q0 * q0 + q1 * q1 + q2 * q2 + q3 * q3)
+            q0 /= nq
+            q1 /= nq
+            q2 /= nq
+            q3 /= nq
+            quat[b, 0] = q0
+            quat[b, 1] = q1
+            quat[b, 2] = q2
+            quat[b, 3] = q3
+            angmom[b, 0] = L0
+            angmom[b, 1] = L1
+            angmom[b, 2] = L2
+            omega[b, 0], omega[b, 1], omega[b, 2] = rotate4(q0, q1, q2, q3, L0 / I0, L1 / I1, L2 / I2)
+        vx, vy, vz = vel[b, 0], vel[b, 1], vel[b, 2]
+        sp = math.sqrt(vx * vx + vy * vy + vz * vz)
+        if not math.isfinite(sp + pos[b, 0] + pos[b, 1] + pos[b, 2]):
+            bad = 1
+        if sp > speed_max:
+            speed_max = sp
+        X0, X1, X2 = pos[b, 0], pos[b, 1], pos[b, 2]
+        for s in range(first[b], first[b + 1]):
+            o0, o1, o2 = rotate4(q0, q1, q2, q3, offset[s, 0], offset[s, 1], offset[s, 2])
+            y0 = X0 + o0
+            y1 = X1 + o1
+            y2 = X2 + o2
+            spos[s, 0] = y0
+            spos[s, 1] = y1
+            spos[s, 2] = y2
+            e0 = y0 - ref[s, 0]
+            e1 = y1 - ref[s, 1]
+            e2 = y2 - ref[s, 2]
+            d2 = e0 * e0 + e1 * e1 + e2 * e2
+            if d2 > disp2_max:
+                disp2_max = d2
+    return disp2_max, speed_max, bad
+
+
+BLOCK = 64
 
 
 def _integrate_bodies(bodies, spheres, params):
@@ -120,11 +168,13 @@ def _integrate_bodies(bodies, spheres, params):
     dt = params[P_DT]
     lam = params[P_DAMPING]
     g0, g1, g2 = params[P_GX], params[P_GY], params[P_GZ]
+    nb = bodies.mass.shape[0]
+    nblocks = (nb + BLOCK - 1) // BLOCK
     disp2_max = 0.0
     speed_max = 0.0
     bad = 0
-    for b in prange(bodies.mass.shape[0]):
-        d2, sp, nf = _integrate_body(b, bodies, spheres, dt, lam, g0, g1, g2)
+    for c in prange(nblocks):
+        d2, sp, nf = _integrate_block(c * BLOCK, min(nb, (c + 1) * BLOCK), bodies, spheres, dt, lam, g0, g1, g2)
         disp2_max = max(disp2_max, d2)
         speed_max = max(speed_max, sp)
         bad = max(bad, nf)

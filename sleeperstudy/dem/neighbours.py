@@ -127,21 +127,33 @@ def build_transpose(start, pair_j, tstart, tpair):
 
 
 @auto
-def carry_history(old_start, old_j, old_fs, new_start, new_j, new_fs):
-    """Copy each surviving pair's shear spring into the new list (rows sorted by j)."""
-    ns = new_start.shape[0] - 1
+def carry_history(old, new):
+    """Copy each surviving pair's contact state (shear spring, and this step's force,
+    point and overlap, which diagnostics and the time step read) into the new list; rows
+    are sorted by j, so one merge pass per row finds them. Pairs new to the list were not
+    in contact (the old list held every possible contact) and start from zero."""
+    ns = new.start.shape[0] - 1
     for i in prange(ns):
-        q = old_start[i]
-        q_end = old_start[i + 1]
-        for p in range(new_start[i], new_start[i + 1]):
-            j = new_j[p]
-            while q < q_end and old_j[q] < j:
-                q += 1
-            if q < q_end and old_j[q] == j:
-                new_fs[p, 0] = old_fs[q, 0]
-                new_fs[p, 1] = old_fs[q, 1]
-                new_fs[p, 2] = old_fs[q, 2]
-            else:
-                new_fs[p, 0] = 0.0
-                new_fs[p, 1] = 0.0
-                new_fs[p, 2] = 0.0
+        _carry_row(i, old, new)
+
+
+@jit
+def _carry_row(i, old, new):
+    q = old.start[i]
+    q_end = old.start[i + 1]
+    for p in range(new.start[i], new.start[i + 1]):
+        j = new.j[p]
+        while q < q_end and old.j[q] < j:
+            q += 1
+        if q < q_end and old.j[q] == j:
+            for k in range(3):
+                new.fs[p, k] = old.fs[q, k]
+                new.force[p, k] = old.force[q, k]
+                new.point[p, k] = old.point[q, k]
+            new.overlap[p] = old.overlap[q]
+        else:
+            for k in range(3):
+                new.fs[p, k] = 0.0
+                new.force[p, k] = 0.0
+                new.point[p, k] = 0.0
+            new.overlap[p] = 0.0

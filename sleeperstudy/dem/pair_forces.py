@@ -1,82 +1,108 @@
-"""Sphere-sphere contacts over the half Verlet list (owner-computes per row i)."""
+"""Sphere-sphere contacts over the half Verlet list (owner-computes per row i).
+
+Rows are processed in blocks: each block unpacks the namedtuple fields once into local
+arrays (reading a field inside the pair loop costs a reference-count round trip, which
+also serialises threads on the shared counter) and touches no array views.
+"""
 
 import math
 
-from ._jit import dual, jit, pjit, prange
-from .contact_law import contact_force, linear_stiffness, viscous_coefficient
+from ._jit import dual, jit, prange
+from .contact_law import linear_stiffness, shear_and_normal, viscous_coefficient
 from .state import M_E, M_MU, M_NU, P_DT, P_XI
+
+BLOCK = 64
 
 
 @jit
-def _pair_row(i, bodies, spheres, pairs, mats, dt, xi):
-    """Row i of the Verlet list; returns its largest overlap ratio."""
-    bi = spheres.body[i]
-    r_i = spheres.radius[i]
-    mi = spheres.mat[i]
-    xi0, xi1, xi2 = spheres.pos[i, 0], spheres.pos[i, 1], spheres.pos[i, 2]
-    row_worst = 0.0
-    for p in range(pairs.start[i], pairs.start[i + 1]):
-        j = pairs.j[p]
-        r_j = spheres.radius[j]
-        d0 = spheres.pos[j, 0] - xi0
-        d1 = spheres.pos[j, 1] - xi1
-        d2 = spheres.pos[j, 2] - xi2
-        dist2 = d0 * d0 + d1 * d1 + d2 * d2
-        reach = r_i + r_j
-        if dist2 >= reach * reach:
-            pairs.overlap[p] = 0.0
-            pairs.force[p, 0] = 0.0
-            pairs.force[p, 1] = 0.0
-            pairs.force[p, 2] = 0.0
-            pairs.fs[p, 0] = 0.0
-            pairs.fs[p, 1] = 0.0
-            pairs.fs[p, 2] = 0.0
-            continue
-        dist = math.sqrt(dist2)
-        overlap = reach - dist
-        n0, n1, n2 = d0 / dist, d1 / dist, d2 / dist
-        lever = r_i - 0.5 * overlap
-        c0 = xi0 + lever * n0
-        c1 = xi1 + lever * n1
-        c2 = xi2 + lever * n2
-        bj = spheres.body[j]
-        mj = spheres.mat[j]
-        kn, ks = linear_stiffness(
-            mats[mi, M_E], r_i, mats[mi, M_NU], mats[mj, M_E], r_j, mats[mj, M_NU]
-        )
-        mu = min(mats[mi, M_MU], mats[mj, M_MU])
-        cn = 0.0
-        if xi > 0.0:
-            ma = bodies.mass[bi]
-            mb = bodies.mass[bj]
-            cn = viscous_coefficient(xi, kn, ma * mb / (ma + mb))
-        # contact-point velocities from the rigid-body motion of each owner
-        a0 = c0 - bodies.pos[bi, 0]
-        a1 = c1 - bodies.pos[bi, 1]
-        a2 = c2 - bodies.pos[bi, 2]
-        b0 = c0 - bodies.pos[bj, 0]
-        b1 = c1 - bodies.pos[bj, 1]
-        b2 = c2 - bodies.pos[bj, 2]
-        wi0, wi1, wi2 = bodies.omega[bi, 0], bodies.omega[bi, 1], bodies.omega[bi, 2]
-        wj0, wj1, wj2 = bodies.omega[bj, 0], bodies.omega[bj, 1], bodies.omega[bj, 2]
-        dv0 = (bodies.vel[bi, 0] + wi1 * a2 - wi2 * a1) - (bodies.vel[bj, 0] + wj1 * b2 - wj2 * b1)
-        dv1 = (bodies.vel[bi, 1] + wi2 * a0 - wi0 * a2) - (bodies.vel[bj, 1] + wj2 * b0 - wj0 * b2)
-        dv2 = (bodies.vel[bi, 2] + wi0 * a1 - wi1 * a0) - (bodies.vel[bj, 2] + wj0 * b1 - wj1 * b0)
-        spin_n = 0.5 * ((wi0 + wj0) * n0 + (wi1 + wj1) * n1 + (wi2 + wj2) * n2)
-        f0, f1, f2, f_n, sliding = contact_force(
-            pairs.fs[p], n0, n1, n2, dv0, dv1, dv2, spin_n, overlap, kn, ks, cn, mu, dt
-        )
-        pairs.force[p, 0] = f0
-        pairs.force[p, 1] = f1
-        pairs.force[p, 2] = f2
-        pairs.point[p, 0] = c0
-        pairs.point[p, 1] = c1
-        pairs.point[p, 2] = c2
-        pairs.overlap[p] = overlap
-        ratio = overlap / min(r_i, r_j)
-        if ratio > row_worst:
-            row_worst = ratio
-    return row_worst
+def _pair_block(lo, hi, bodies, spheres, pairs, mats, dt, xi):
+    """Rows lo .. hi-1 of the Verlet list; returns their largest overlap ratio."""
+    pos = spheres.pos
+    radius = spheres.radius
+    sbody = spheres.body
+    smat = spheres.mat
+    bpos = bodies.pos
+    bvel = bodies.vel
+    bomega = bodies.omega
+    bmass = bodies.mass
+    start = pairs.start
+    pj = pairs.j
+    fs = pairs.fs
+    force = pairs.force
+    point = pairs.point
+    povl = pairs.overlap
+    worst = 0.0
+    for i in range(lo, hi):
+        bi = sbody[i]
+        r_i = radius[i]
+        mi = smat[i]
+        E_i = mats[mi, M_E]
+        nu_i = mats[mi, M_NU]
+        mu_i = mats[mi, M_MU]
+        xi0, xi1, xi2 = pos[i, 0], pos[i, 1], pos[i, 2]
+        X0, X1, X2 = bpos[bi, 0], bpos[bi, 1], bpos[bi, 2]
+        wi0, wi1, wi2 = bomega[bi, 0], bomega[bi, 1], bomega[bi, 2]
+        vi0, vi1, vi2 = bvel[bi, 0], bvel[bi, 1], bvel[bi, 2]
+        for p in range(start[i], start[i + 1]):
+            j = pj[p]
+            r_j = radius[j]
+            d0 = pos[j, 0] - xi0
+            d1 = pos[j, 1] - xi1
+            d2 = pos[j, 2] - xi2
+            dist2 = d0 * d0 + d1 * d1 + d2 * d2
+            reach = r_i + r_j
+            if dist2 >= reach * reach:
+                if povl[p] != 0.0 or fs[p, 0] != 0.0 or fs[p, 1] != 0.0 or fs[p, 2] != 0.0:
+                    povl[p] = 0.0
+                    for k in range(3):
+                        force[p, k] = 0.0
+                        fs[p, k] = 0.0
+                continue
+            dist = math.sqrt(dist2)
+            overlap = reach - dist
+            n0, n1, n2 = d0 / dist, d1 / dist, d2 / dist
+            lever = r_i - 0.5 * overlap
+            c0 = xi0 + lever * n0
+            c1 = xi1 + lever * n1
+            c2 = xi2 + lever * n2
+            bj = sbody[j]
+            mj = smat[j]
+            kn, ks = linear_stiffness(E_i, r_i, nu_i, mats[mj, M_E], r_j, mats[mj, M_NU])
+            mu = min(mu_i, mats[mj, M_MU])
+            cn = 0.0
+            if xi > 0.0:
+                ma = bmass[bi]
+                mb = bmass[bj]
+                cn = viscous_coefficient(xi, kn, ma * mb / (ma + mb))
+            # contact-point velocities from the rigid-body motion of each owner
+            a0 = c0 - X0
+            a1 = c1 - X1
+            a2 = c2 - X2
+            b0 = c0 - bpos[bj, 0]
+            b1 = c1 - bpos[bj, 1]
+            b2 = c2 - bpos[bj, 2]
+            wj0, wj1, wj2 = bomega[bj, 0], bomega[bj, 1], bomega[bj, 2]
+            dv0 = (vi0 + wi1 * a2 - wi2 * a1) - (bvel[bj, 0] + wj1 * b2 - wj2 * b1)
+            dv1 = (vi1 + wi2 * a0 - wi0 * a2) - (bvel[bj, 1] + wj2 * b0 - wj0 * b2)
+            dv2 = (vi2 + wi0 * a1 - wi1 * a0) - (bvel[bj, 2] + wj0 * b1 - wj1 * b0)
+            spin_n = 0.5 * ((wi0 + wj0) * n0 + (wi1 + wj1) * n1 + (wi2 + wj2) * n2)
+            f0, f1, f2, f_n, s0, s1, s2, sliding = shear_and_normal(
+                fs[p, 0], fs[p, 1], fs[p, 2], n0, n1, n2, dv0, dv1, dv2, spin_n, overlap, kn, ks, cn, mu, dt
+            )
+            fs[p, 0] = s0
+            fs[p, 1] = s1
+            fs[p, 2] = s2
+            force[p, 0] = f0
+            force[p, 1] = f1
+            force[p, 2] = f2
+            point[p, 0] = c0
+            point[p, 1] = c1
+            point[p, 2] = c2
+            povl[p] = overlap
+            ratio = overlap / min(r_i, r_j)
+            if ratio > worst:
+                worst = ratio
+    return worst
 
 
 def _pair_forces(bodies, spheres, pairs, mats, params):
@@ -88,9 +114,11 @@ def _pair_forces(bodies, spheres, pairs, mats, params):
     """
     dt = params[P_DT]
     xi = params[P_XI]
+    ns = spheres.radius.shape[0]
+    nblocks = (ns + BLOCK - 1) // BLOCK
     worst = 0.0
-    for i in prange(spheres.radius.shape[0]):
-        worst = max(worst, _pair_row(i, bodies, spheres, pairs, mats, dt, xi))
+    for c in prange(nblocks):
+        worst = max(worst, _pair_block(c * BLOCK, min(ns, (c + 1) * BLOCK), bodies, spheres, pairs, mats, dt, xi))
     return worst
 
 

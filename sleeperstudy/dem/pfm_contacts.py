@@ -76,6 +76,8 @@ SleeperContacts = namedtuple(
         "c_overlap",  # (cap, MAXC) [m] > 0 in contact, 0 for an empty slot
         "c_kn",  # (cap, MAXC) [N/m] normal stiffness
         "c_key",  # (cap, MAXC) int64 feature key (type + 4 id)
+        "c_sphere",  # (cap,) int64 sphere of each row at the last evaluation
+        "n_eval",  # (1,) int64 rows filled at the last evaluation (candidates may change after)
         "s_key",  # (cap, MAXF) int64 scratch: feature of each overlapping facet
         "s_facet",  # (cap, MAXF) int64 scratch
         "s_d",  # (cap, MAXF) scratch distances
@@ -171,6 +173,7 @@ def _candidate_block(blk, bodies, spheres, mats, sc, dt, xi, block):
     slot_of = np.full(MAXC, -1, np.int64)
     for ci in range(blk * block, min((blk + 1) * block, sc.n_cand[0])):
         s = sc.cand_sphere[ci]
+        sc.c_sphere[ci] = s
         r = spheres.radius[s]
         x0, x1, x2 = spheres.pos[s, 0], spheres.pos[s, 1], spheres.pos[s, 2]
         reach = R + r
@@ -185,9 +188,19 @@ def _candidate_block(blk, bodies, spheres, mats, sc, dt, xi, block):
             bb = sc.node_body[nb]
             bc = sc.node_body[nc]
             region, wa, wb, wc = closest_on_triangle(
-                x0, x1, x2, pos[ba, 0], pos[ba, 1], pos[ba, 2], pos[bb, 0], pos[bb, 1], pos[bb, 2],
-                pos[bc, 0], pos[bc, 1], pos[bc, 2],
-            )  # fmt: skip
+                x0,
+                x1,
+                x2,
+                pos[ba, 0],
+                pos[ba, 1],
+                pos[ba, 2],
+                pos[bb, 0],
+                pos[bb, 1],
+                pos[bb, 2],
+                pos[bc, 0],
+                pos[bc, 1],
+                pos[bc, 2],
+            )
             p0 = wa * pos[ba, 0] + wb * pos[bb, 0] + wc * pos[bc, 0]
             p1 = wa * pos[ba, 1] + wb * pos[bb, 1] + wc * pos[bc, 1]
             p2 = wa * pos[ba, 2] + wb * pos[bb, 2] + wc * pos[bc, 2]
@@ -213,7 +226,9 @@ def _candidate_block(blk, bodies, spheres, mats, sc, dt, xi, block):
                 g0 = pos[bj, 0] - pos[bi, 0]
                 g1 = pos[bj, 1] - pos[bi, 1]
                 g2 = pos[bj, 2] - pos[bi, 2]
-                t = ((x0 - pos[bi, 0]) * g0 + (x1 - pos[bi, 1]) * g1 + (x2 - pos[bi, 2]) * g2) / (g0 * g0 + g1 * g1 + g2 * g2)
+                t = ((x0 - pos[bi, 0]) * g0 + (x1 - pos[bi, 1]) * g1 + (x2 - pos[bi, 2]) * g2) / (
+                    g0 * g0 + g1 * g1 + g2 * g2
+                )
                 t = min(max(t, 0.0), 1.0)
                 id0, id1, id2 = i, j, -1
                 wa, wb, wc = 1.0 - t, t, 0.0
@@ -274,8 +289,10 @@ def _candidate_block(blk, bodies, spheres, mats, sc, dt, xi, block):
             for a in range(m):
                 if sc.s_keep[ci, a] != 1:
                     continue
-                if best < 0 or sc.s_d[ci, a] < sc.s_d[ci, best] or (
-                    sc.s_d[ci, a] == sc.s_d[ci, best] and sc.s_key[ci, a] < sc.s_key[ci, best]
+                if (
+                    best < 0
+                    or sc.s_d[ci, a] < sc.s_d[ci, best]
+                    or (sc.s_d[ci, a] == sc.s_d[ci, best] and sc.s_key[ci, a] < sc.s_key[ci, best])
                 ):
                     best = a
             if best < 0:
@@ -310,8 +327,11 @@ def _candidate_block(blk, bodies, spheres, mats, sc, dt, xi, block):
             for q in range(MAXC):
                 if sc.hactive[s, q] == 0 or taken[q]:
                     continue
-                c = (sc.c_normal[ci, k, 0] * sc.hnormal[s, q, 0] + sc.c_normal[ci, k, 1] * sc.hnormal[s, q, 1]
-                     + sc.c_normal[ci, k, 2] * sc.hnormal[s, q, 2])  # fmt: skip
+                c = (
+                    sc.c_normal[ci, k, 0] * sc.hnormal[s, q, 0]
+                    + sc.c_normal[ci, k, 1] * sc.hnormal[s, q, 1]
+                    + sc.c_normal[ci, k, 2] * sc.hnormal[s, q, 2]
+                )
                 if c > best_c:
                     best_c = c
                     best = q
@@ -422,6 +442,7 @@ def _scatter(sc):
     cforce[:] = 0.0
     ctorque[:] = 0.0
     count = 0
+    sc.n_eval[0] = sc.n_cand[0]
     for ci in range(sc.n_cand[0]):
         for k in range(MAXC):
             if sc.c_overlap[ci, k] <= 0.0:
@@ -501,13 +522,25 @@ def find_candidates(bodies, spheres, sc, skin, cand_sphere, cand_start, cand_fac
     for s in range(ns):
         r = spheres.radius[s]
         x0, x1, x2 = spheres.pos[s, 0], spheres.pos[s, 1], spheres.pos[s, 2]
-        if (x0 < glo[0] - r or x0 > ghi[0] + r or x1 < glo[1] - r or x1 > ghi[1] + r
-                or x2 < glo[2] - r or x2 > ghi[2] + r):  # fmt: skip
+        if (
+            x0 < glo[0] - r
+            or x0 > ghi[0] + r
+            or x1 < glo[1] - r
+            or x1 > ghi[1] + r
+            or x2 < glo[2] - r
+            or x2 > ghi[2] + r
+        ):
             continue
         first = nfe
         for f in range(nf):
-            if (x0 >= lo[f, 0] - r and x0 <= hi[f, 0] + r and x1 >= lo[f, 1] - r and x1 <= hi[f, 1] + r
-                    and x2 >= lo[f, 2] - r and x2 <= hi[f, 2] + r):  # fmt: skip
+            if (
+                x0 >= lo[f, 0] - r
+                and x0 <= hi[f, 0] + r
+                and x1 >= lo[f, 1] - r
+                and x1 <= hi[f, 1] + r
+                and x2 >= lo[f, 2] - r
+                and x2 <= hi[f, 2] + r
+            ):
                 if nfe < fcap:
                     cand_facet[nfe] = f
                 nfe += 1
@@ -546,8 +579,8 @@ def contact_kext(bodies, spheres, sc, kext, node_kext):
     for k in range(sc.node_body.shape[0]):
         kext[sc.node_body[k], 0] = node_kext[k, 0]
         kext[sc.node_body[k], 1] = node_kext[k, 1]
-    for ci in range(sc.n_cand[0]):
-        s = sc.cand_sphere[ci]
+    for ci in range(sc.n_eval[0]):
+        s = sc.c_sphere[ci]
         b = spheres.body[s]
         for k in range(MAXC):
             if sc.c_overlap[ci, k] <= 0.0:

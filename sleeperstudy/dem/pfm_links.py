@@ -14,8 +14,8 @@ length L and unit vector n = (x_j - x_i) / L:
   ``u_s = -L (m - (m . n) n)``, which linearises to ``delta_t - (L/2)(theta_i + theta_j) x n``
   (the relative transverse displacement corrected by the node rotations); on i ``+ks u_s``,
   applied at the midpoint, so both nodes get the torque ``(L/2) n x (ks u_s)``;
-- bending and twist: the relative rotation ``dq = (q_i^* q_j)(q_i0^* q_j0)^*`` as a rotation
-  vector phi (world frame), split into twist ``(phi . n) n`` and bending; on i
+- bending and twist: the relative rotation beyond the creation pose, in the world frame
+  ``dq = q_j (q_i0^* q_j0)^* q_i^*``, as a rotation vector phi, split into twist ``(phi . n) n`` and bending; on i
   ``+kr phi_b + ktw phi_t``, on j the opposite.
 
 Linearised, this is exactly the Euler-Bernoulli frame element (e.g. Przemieniecki 1968,
@@ -127,29 +127,44 @@ def _qconj_np(q):
 def _qmul_np(p, q):
     w1, x1, y1, z1 = p
     w2, x2, y2, z2 = q
-    return np.array([w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2, w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
-                     w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2, w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2])  # fmt: skip
+    return np.array(
+        [
+            w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
+            w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+            w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
+            w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
+        ]
+    )
 
 
 def _rot_inv_np(q, v):
     w, x, y, z = q
-    R = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-                  [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-                  [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])  # fmt: skip
+    R = np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]
+    )
     return R.T @ v
 
 
 @jit
 def rotation_vector(w, x, y, z):
-    """Rotation vector (axis * angle, angle in [0, pi]) of the unit quaternion (w, x, y, z)."""
+    """Rotation vector (axis * angle, angle in [0, pi]) of the unit quaternion (w, x, y, z).
+
+    phi = v 2 asin(s) / s (s = |v|, w >= 0); below s = 0.05 (2.9 degrees, every link in
+    practice) by the series 2 asin(s)/s = 2 (1 + s^2/6 + 3 s^4/40 + 5 s^6/112 + 35 s^8/1152),
+    truncation < 3e-15, with no square root or division; above by 2 atan2(s, w) / s.
+    """
     if w < 0.0:
         w, x, y, z = -w, -x, -y, -z
-    s = math.sqrt(x * x + y * y + z * z)
-    if s < 1e-4:
-        # 2 atan(s/w)/s = (2/w)(1 - s^2/(3 w^2) + ...); error < 1e-17 here
-        f = 2.0 / w * (1.0 - s * s / (3.0 * w * w))
+    s2 = x * x + y * y + z * z
+    if s2 < 2.5e-3:
+        f = 2.0 + s2 * (1.0 / 3.0 + s2 * (3.0 / 20.0 + s2 * (5.0 / 56.0 + s2 * (35.0 / 576.0))))
     else:
-        f = 2.0 * math.atan2(s, w) / s
+        sn = math.sqrt(s2)
+        f = 2.0 * math.atan2(sn, w) / sn
     return f * x, f * y, f * z
 
 
@@ -170,71 +185,96 @@ BLOCK = 64
 @jit
 def _link_block(c, bodies, links):
     """Forces of links c*BLOCK .. (c+1)*BLOCK-1; returns how many changed state this step."""
+    return link_range(c * BLOCK, min((c + 1) * BLOCK, links.bi.shape[0]), bodies, links)
+
+
+@jit
+def link_range(lo, hi, bodies, links):
+    """Forces of links lo .. hi-1 (per-link storage); returns how many changed state."""
+    # unpack once: array fields read through a namedtuple inside a loop are reloaded every time
+    b_pos = bodies.pos
+    b_quat = bodies.quat
+    l_L0 = links.L0
+    l_bi = links.bi
+    l_bj = links.bj
+    l_e_i = links.e_i
+    l_e_j = links.e_j
+    l_f_n = links.f_n
+    l_fn_max = links.fn_max
+    l_force = links.force
+    l_fs_max = links.fs_max
+    l_kn = links.kn
+    l_kr = links.kr
+    l_ks = links.ks
+    l_ktw = links.ktw
+    l_q0 = links.q0
+    l_state = links.state
+    l_torque_i = links.torque_i
+    l_torque_j = links.torque_j
     changed = 0
-    for l in range(c * BLOCK, min((c + 1) * BLOCK, links.bi.shape[0])):
-        st = links.state[l]
+    for l in range(lo, hi):
+        st = l_state[l]
         if st == BROKEN:
             continue
-        b1 = links.bi[l]
-        b2 = links.bj[l]
-        dx0 = bodies.pos[b2, 0] - bodies.pos[b1, 0]
-        dx1 = bodies.pos[b2, 1] - bodies.pos[b1, 1]
-        dx2 = bodies.pos[b2, 2] - bodies.pos[b1, 2]
+        b1 = l_bi[l]
+        b2 = l_bj[l]
+        dx0 = b_pos[b2, 0] - b_pos[b1, 0]
+        dx1 = b_pos[b2, 1] - b_pos[b1, 1]
+        dx2 = b_pos[b2, 2] - b_pos[b1, 2]
         L = math.sqrt(dx0 * dx0 + dx1 * dx1 + dx2 * dx2)
-        n0, n1, n2 = dx0 / L, dx1 / L, dx2 / L
-        f_n = links.kn[l] * (L - links.L0[l])
-        if st == COHESIVE and f_n > links.fn_max[l]:
-            links.state[l] = BROKEN
-            links.f_n[l] = 0.0
+        inv_L = 1.0 / L
+        n0, n1, n2 = dx0 * inv_L, dx1 * inv_L, dx2 * inv_L
+        f_n = l_kn[l] * (L - l_L0[l])
+        if st == COHESIVE and f_n > l_fn_max[l]:
+            l_state[l] = BROKEN
+            l_f_n[l] = 0.0
             for k in range(3):
-                links.force[l, k] = 0.0
-                links.torque_i[l, k] = 0.0
-                links.torque_j[l, k] = 0.0
+                l_force[l, k] = 0.0
+                l_torque_i[l, k] = 0.0
+                l_torque_j[l, k] = 0.0
             changed += 1
             continue
-        w1, x1, y1, z1 = bodies.quat[b1, 0], bodies.quat[b1, 1], bodies.quat[b1, 2], bodies.quat[b1, 3]
-        w2, x2, y2, z2 = bodies.quat[b2, 0], bodies.quat[b2, 1], bodies.quat[b2, 2], bodies.quat[b2, 3]
+        w1, x1, y1, z1 = b_quat[b1, 0], b_quat[b1, 1], b_quat[b1, 2], b_quat[b1, 3]
+        w2, x2, y2, z2 = b_quat[b2, 0], b_quat[b2, 1], b_quat[b2, 2], b_quat[b2, 3]
         # shear: u_s = -L (m - (m.n) n), m = mean of the directions the nodes carry
-        a0, a1, a2 = _rot(w1, x1, y1, z1, links.e_i[l, 0], links.e_i[l, 1], links.e_i[l, 2])
-        c0, c1, c2 = _rot(w2, x2, y2, z2, links.e_j[l, 0], links.e_j[l, 1], links.e_j[l, 2])
+        a0, a1, a2 = _rot(w1, x1, y1, z1, l_e_i[l, 0], l_e_i[l, 1], l_e_i[l, 2])
+        c0, c1, c2 = _rot(w2, x2, y2, z2, l_e_j[l, 0], l_e_j[l, 1], l_e_j[l, 2])
         m0 = 0.5 * (a0 + c0)
         m1 = 0.5 * (a1 + c1)
         m2 = 0.5 * (a2 + c2)
         mn = m0 * n0 + m1 * n1 + m2 * n2
-        ks = links.ks[l]
+        ks = l_ks[l]
         fs0 = -ks * L * (m0 - mn * n0)
         fs1 = -ks * L * (m1 - mn * n1)
         fs2 = -ks * L * (m2 - mn * n2)
-        if st == COHESIVE and fs0 * fs0 + fs1 * fs1 + fs2 * fs2 > links.fs_max[l] * links.fs_max[l]:
-            links.state[l] = COHESION_LOST
+        if st == COHESIVE and fs0 * fs0 + fs1 * fs1 + fs2 * fs2 > l_fs_max[l] * l_fs_max[l]:
+            l_state[l] = COHESION_LOST
             st = COHESION_LOST
             changed += 1
         if st == COHESION_LOST:
             f_n = min(f_n, 0.0)
-            links.f_n[l] = f_n
-            links.force[l, 0] = f_n * n0
-            links.force[l, 1] = f_n * n1
-            links.force[l, 2] = f_n * n2
+            l_f_n[l] = f_n
+            l_force[l, 0] = f_n * n0
+            l_force[l, 1] = f_n * n1
+            l_force[l, 2] = f_n * n2
             for k in range(3):
-                links.torque_i[l, k] = 0.0
-                links.torque_j[l, k] = 0.0
+                l_torque_i[l, k] = 0.0
+                l_torque_j[l, k] = 0.0
             continue
-        # relative rotation dq = (q1^* q2) q0^*, in node i's frame, then to the world frame
-        # q1^* q2
-        rw = w1 * w2 + x1 * x2 + y1 * y2 + z1 * z2
-        rx = w1 * x2 - x1 * w2 - y1 * z2 + z1 * y2
-        ry = w1 * y2 + x1 * z2 - y1 * w2 - z1 * x2
-        rz = w1 * z2 - x1 * y2 + y1 * x2 - z1 * w2
-        pw, px, py, pz = links.q0[l, 0], -links.q0[l, 1], -links.q0[l, 2], -links.q0[l, 3]
-        dw = rw * pw - rx * px - ry * py - rz * pz
-        dxq = rw * px + rx * pw + ry * pz - rz * py
-        dyq = rw * py - rx * pz + ry * pw + rz * px
-        dzq = rw * pz + rx * py - ry * px + rz * pw
-        pb0, pb1, pb2 = rotation_vector(dw, dxq, dyq, dzq)
-        p0, p1, p2 = _rot(w1, x1, y1, z1, pb0, pb1, pb2)
+        # relative rotation in the world frame: D = R_j R_rel0^T R_i^T, q = q2 q0^* q1^*
+        pw, px, py, pz = l_q0[l, 0], -l_q0[l, 1], -l_q0[l, 2], -l_q0[l, 3]
+        rw = w2 * pw - x2 * px - y2 * py - z2 * pz
+        rx = w2 * px + x2 * pw + y2 * pz - z2 * py
+        ry = w2 * py - x2 * pz + y2 * pw + z2 * px
+        rz = w2 * pz + x2 * py - y2 * px + z2 * pw
+        dw = rw * w1 + rx * x1 + ry * y1 + rz * z1
+        dxq = -rw * x1 + rx * w1 - ry * z1 + rz * y1
+        dyq = -rw * y1 + rx * z1 + ry * w1 - rz * x1
+        dzq = -rw * z1 - rx * y1 + ry * x1 + rz * w1
+        p0, p1, p2 = rotation_vector(dw, dxq, dyq, dzq)
         pt = p0 * n0 + p1 * n1 + p2 * n2
-        kr = links.kr[l]
-        ktw = links.ktw[l]
+        kr = l_kr[l]
+        ktw = l_ktw[l]
         mb0 = kr * (p0 - pt * n0) + ktw * pt * n0
         mb1 = kr * (p1 - pt * n1) + ktw * pt * n1
         mb2 = kr * (p2 - pt * n2) + ktw * pt * n2
@@ -242,16 +282,16 @@ def _link_block(c, bodies, links):
         ms0 = h * (n1 * fs2 - n2 * fs1)
         ms1 = h * (n2 * fs0 - n0 * fs2)
         ms2 = h * (n0 * fs1 - n1 * fs0)
-        links.f_n[l] = f_n
-        links.force[l, 0] = f_n * n0 + fs0
-        links.force[l, 1] = f_n * n1 + fs1
-        links.force[l, 2] = f_n * n2 + fs2
-        links.torque_i[l, 0] = mb0 + ms0
-        links.torque_i[l, 1] = mb1 + ms1
-        links.torque_i[l, 2] = mb2 + ms2
-        links.torque_j[l, 0] = -mb0 + ms0
-        links.torque_j[l, 1] = -mb1 + ms1
-        links.torque_j[l, 2] = -mb2 + ms2
+        l_f_n[l] = f_n
+        l_force[l, 0] = f_n * n0 + fs0
+        l_force[l, 1] = f_n * n1 + fs1
+        l_force[l, 2] = f_n * n2 + fs2
+        l_torque_i[l, 0] = mb0 + ms0
+        l_torque_i[l, 1] = mb1 + ms1
+        l_torque_i[l, 2] = mb2 + ms2
+        l_torque_j[l, 0] = -mb0 + ms0
+        l_torque_j[l, 1] = -mb1 + ms1
+        l_torque_j[l, 2] = -mb2 + ms2
     return changed
 
 
@@ -290,31 +330,45 @@ def load_signal(t, sig):
 
 @jit
 def _gather_block(c, links, fext, text, cforce, ctorque):
-    """Nodes c*BLOCK .. (c+1)*BLOCK-1: sum of their links (CSR order) + contact reactions."""
-    for k in range(c * BLOCK, min((c + 1) * BLOCK, links.node_body.shape[0])):
-        b = links.node_body[k]
+    """Nodes c*BLOCK .. (c+1)*BLOCK-1 (see gather_range)."""
+    gather_range(c * BLOCK, min((c + 1) * BLOCK, links.node_body.shape[0]), links, fext, text, cforce, ctorque)
+
+
+@jit
+def gather_range(lo, hi, links, fext, text, cforce, ctorque):
+    """Nodes lo .. hi-1: sum of their links (CSR order) + contact reactions."""
+    # unpack once: array fields read through a namedtuple inside a loop are reloaded every time
+    l_force = links.force
+    l_node_body = links.node_body
+    l_node_link = links.node_link
+    l_node_side = links.node_side
+    l_node_start = links.node_start
+    l_torque_i = links.torque_i
+    l_torque_j = links.torque_j
+    for k in range(lo, hi):
+        b = l_node_body[k]
         f0 = cforce[k, 0]
         f1 = cforce[k, 1]
         f2 = cforce[k, 2]
         t0 = ctorque[k, 0]
         t1 = ctorque[k, 1]
         t2 = ctorque[k, 2]
-        for q in range(links.node_start[k], links.node_start[k + 1]):
-            l = links.node_link[q]
-            if links.node_side[q] == 0:
-                f0 += links.force[l, 0]
-                f1 += links.force[l, 1]
-                f2 += links.force[l, 2]
-                t0 += links.torque_i[l, 0]
-                t1 += links.torque_i[l, 1]
-                t2 += links.torque_i[l, 2]
+        for q in range(l_node_start[k], l_node_start[k + 1]):
+            l = l_node_link[q]
+            if l_node_side[q] == 0:
+                f0 += l_force[l, 0]
+                f1 += l_force[l, 1]
+                f2 += l_force[l, 2]
+                t0 += l_torque_i[l, 0]
+                t1 += l_torque_i[l, 1]
+                t2 += l_torque_i[l, 2]
             else:
-                f0 -= links.force[l, 0]
-                f1 -= links.force[l, 1]
-                f2 -= links.force[l, 2]
-                t0 += links.torque_j[l, 0]
-                t1 += links.torque_j[l, 1]
-                t2 += links.torque_j[l, 2]
+                f0 -= l_force[l, 0]
+                f1 -= l_force[l, 1]
+                f2 -= l_force[l, 2]
+                t0 += l_torque_j[l, 0]
+                t1 += l_torque_j[l, 1]
+                t2 += l_torque_j[l, 2]
         fext[b, 0] = f0
         fext[b, 1] = f1
         fext[b, 2] = f2

@@ -1,121 +1,140 @@
 """Per-sphere totals: pair forces gathered through the CSR rows and their transpose, plus
-the analytic walls (owner-computes per sphere, so the sum order is fixed)."""
+the analytic walls (owner-computes per sphere, so the sum order is fixed). Blocks of
+spheres unpack the namedtuple fields once (see pair_forces)."""
 
-import math
-
-from ._jit import dual, jit, pjit, prange
-from .contact_law import contact_force, linear_stiffness, viscous_coefficient
+from ._jit import dual, jit, prange
+from .contact_law import linear_stiffness, shear_and_normal, viscous_coefficient
 from .state import M_E, M_MU, M_NU, P_DT, P_XI
+
+BLOCK = 64
 
 
 @jit
-def _sphere_total(s, bodies, spheres, pairs, walls, mats, dt, xi, nw):
-    """Totals for sphere s; returns its largest wall overlap / R."""
-    b = spheres.body[s]
-    X0, X1, X2 = bodies.pos[b, 0], bodies.pos[b, 1], bodies.pos[b, 2]
-    f0 = 0.0
-    f1 = 0.0
-    f2 = 0.0
-    t0 = 0.0
-    t1 = 0.0
-    t2 = 0.0
-    for p in range(pairs.start[s], pairs.start[s + 1]):
-        if pairs.overlap[p] > 0.0:
-            g0, g1, g2 = pairs.force[p, 0], pairs.force[p, 1], pairs.force[p, 2]
-            a0 = pairs.point[p, 0] - X0
-            a1 = pairs.point[p, 1] - X1
-            a2 = pairs.point[p, 2] - X2
-            f0 += g0
-            f1 += g1
-            f2 += g2
-            t0 += a1 * g2 - a2 * g1
-            t1 += a2 * g0 - a0 * g2
-            t2 += a0 * g1 - a1 * g0
-    for q in range(pairs.tstart[s], pairs.tstart[s + 1]):
-        p = pairs.tpair[q]
-        if pairs.overlap[p] > 0.0:
-            g0, g1, g2 = -pairs.force[p, 0], -pairs.force[p, 1], -pairs.force[p, 2]
-            a0 = pairs.point[p, 0] - X0
-            a1 = pairs.point[p, 1] - X1
-            a2 = pairs.point[p, 2] - X2
-            f0 += g0
-            f1 += g1
-            f2 += g2
-            t0 += a1 * g2 - a2 * g1
-            t1 += a2 * g0 - a0 * g2
-            t2 += a0 * g1 - a1 * g0
-    # walls
-    r = spheres.radius[s]
-    x0, x1, x2 = spheres.pos[s, 0], spheres.pos[s, 1], spheres.pos[s, 2]
-    ms = spheres.mat[s]
-    s_worst = 0.0
-    for w in range(nw):
-        h = walls.hist[s, w]
-        e0 = x0 - walls.pos[w, 0]
-        e1 = x1 - walls.pos[w, 1]
-        e2 = x2 - walls.pos[w, 2]
-        m0, m1, m2 = walls.normal[w, 0], walls.normal[w, 1], walls.normal[w, 2]
-        d = e0 * m0 + e1 * m1 + e2 * m2
-        inside = walls.active[w] != 0 and abs(d) < r
-        if inside:
-            u0, u1, u2 = walls.u[w, 0], walls.u[w, 1], walls.u[w, 2]
-            v0 = m1 * u2 - m2 * u1
-            v1 = m2 * u0 - m0 * u2
-            v2 = m0 * u1 - m1 * u0
-            inside = (
-                abs(e0 * u0 + e1 * u1 + e2 * u2) <= walls.half[w, 0]
-                and abs(e0 * v0 + e1 * v1 + e2 * v2) <= walls.half[w, 1]
+def _sphere_block(lo, hi, bodies, spheres, pairs, walls, mats, dt, xi):
+    """Totals for spheres lo .. hi-1; returns their largest wall overlap / R."""
+    bpos = bodies.pos
+    bvel = bodies.vel
+    bomega = bodies.omega
+    bmass = bodies.mass
+    sbody = spheres.body
+    radius = spheres.radius
+    smat = spheres.mat
+    pos = spheres.pos
+    sforce = spheres.force
+    storque = spheres.torque
+    start = pairs.start
+    tstart = pairs.tstart
+    tpair = pairs.tpair
+    pforce = pairs.force
+    ppoint = pairs.point
+    povl = pairs.overlap
+    wpos = walls.pos
+    wvel = walls.vel
+    wnormal = walls.normal
+    wu = walls.u
+    whalf = walls.half
+    wmat = walls.mat
+    wactive = walls.active
+    hist = walls.hist
+    wsf = walls.sphere_force
+    nw = wactive.shape[0]
+    worst = 0.0
+    for s in range(lo, hi):
+        b = sbody[s]
+        X0, X1, X2 = bpos[b, 0], bpos[b, 1], bpos[b, 2]
+        f0 = 0.0
+        f1 = 0.0
+        f2 = 0.0
+        t0 = 0.0
+        t1 = 0.0
+        t2 = 0.0
+        for side in range(2):
+            q_lo = start[s] if side == 0 else tstart[s]
+            q_hi = start[s + 1] if side == 0 else tstart[s + 1]
+            sign = 1.0 if side == 0 else -1.0
+            for q in range(q_lo, q_hi):
+                p = q if side == 0 else tpair[q]
+                if povl[p] > 0.0:
+                    g0 = sign * pforce[p, 0]
+                    g1 = sign * pforce[p, 1]
+                    g2 = sign * pforce[p, 2]
+                    a0 = ppoint[p, 0] - X0
+                    a1 = ppoint[p, 1] - X1
+                    a2 = ppoint[p, 2] - X2
+                    f0 += g0
+                    f1 += g1
+                    f2 += g2
+                    t0 += a1 * g2 - a2 * g1
+                    t1 += a2 * g0 - a0 * g2
+                    t2 += a0 * g1 - a1 * g0
+        # walls
+        r = radius[s]
+        x0, x1, x2 = pos[s, 0], pos[s, 1], pos[s, 2]
+        ms = smat[s]
+        for w in range(nw):
+            e0 = x0 - wpos[w, 0]
+            e1 = x1 - wpos[w, 1]
+            e2 = x2 - wpos[w, 2]
+            m0, m1, m2 = wnormal[w, 0], wnormal[w, 1], wnormal[w, 2]
+            d = e0 * m0 + e1 * m1 + e2 * m2
+            inside = wactive[w] != 0 and abs(d) < r
+            if inside:
+                u0, u1, u2 = wu[w, 0], wu[w, 1], wu[w, 2]
+                v0 = m1 * u2 - m2 * u1
+                v1 = m2 * u0 - m0 * u2
+                v2 = m0 * u1 - m1 * u0
+                inside = (
+                    abs(e0 * u0 + e1 * u1 + e2 * u2) <= whalf[w, 0] and abs(e0 * v0 + e1 * v1 + e2 * v2) <= whalf[w, 1]
+                )
+            if not inside:
+                if wsf[s, w, 0] != 0.0 or wsf[s, w, 1] != 0.0 or wsf[s, w, 2] != 0.0 or hist[s, w, 0] != 0.0:
+                    for k in range(3):
+                        hist[s, w, k] = 0.0
+                        wsf[s, w, k] = 0.0
+                continue
+            overlap = r - d
+            n0, n1, n2 = -m0, -m1, -m2
+            lever = r - 0.5 * overlap
+            c0 = x0 + lever * n0
+            c1 = x1 + lever * n1
+            c2 = x2 + lever * n2
+            mw = wmat[w]
+            kn, ks = linear_stiffness(mats[ms, M_E], r, mats[ms, M_NU], mats[mw, M_E], r, mats[mw, M_NU])
+            mu = min(mats[ms, M_MU], mats[mw, M_MU])
+            cn = viscous_coefficient(xi, kn, bmass[b]) if xi > 0.0 else 0.0
+            a0 = c0 - X0
+            a1 = c1 - X1
+            a2 = c2 - X2
+            w0, w1, w2 = bomega[b, 0], bomega[b, 1], bomega[b, 2]
+            dv0 = bvel[b, 0] + w1 * a2 - w2 * a1 - wvel[w, 0]
+            dv1 = bvel[b, 1] + w2 * a0 - w0 * a2 - wvel[w, 1]
+            dv2 = bvel[b, 2] + w0 * a1 - w1 * a0 - wvel[w, 2]
+            spin_n = 0.5 * (w0 * n0 + w1 * n1 + w2 * n2)
+            g0, g1, g2, f_n, h0, h1, h2, sliding = shear_and_normal(
+                hist[s, w, 0], hist[s, w, 1], hist[s, w, 2], n0, n1, n2, dv0, dv1, dv2, spin_n, overlap, kn, ks, cn, mu, dt
             )
-        if not inside:
-            h[0] = 0.0
-            h[1] = 0.0
-            h[2] = 0.0
-            walls.sphere_force[s, w, 0] = 0.0
-            walls.sphere_force[s, w, 1] = 0.0
-            walls.sphere_force[s, w, 2] = 0.0
-            continue
-        overlap = r - d
-        n0, n1, n2 = -m0, -m1, -m2
-        lever = r - 0.5 * overlap
-        c0 = x0 + lever * n0
-        c1 = x1 + lever * n1
-        c2 = x2 + lever * n2
-        mw = walls.mat[w]
-        kn, ks = linear_stiffness(
-            mats[ms, M_E], r, mats[ms, M_NU], mats[mw, M_E], r, mats[mw, M_NU]
-        )
-        mu = min(mats[ms, M_MU], mats[mw, M_MU])
-        cn = viscous_coefficient(xi, kn, bodies.mass[b]) if xi > 0.0 else 0.0
-        a0 = c0 - X0
-        a1 = c1 - X1
-        a2 = c2 - X2
-        w0, w1, w2 = bodies.omega[b, 0], bodies.omega[b, 1], bodies.omega[b, 2]
-        dv0 = bodies.vel[b, 0] + w1 * a2 - w2 * a1 - walls.vel[w, 0]
-        dv1 = bodies.vel[b, 1] + w2 * a0 - w0 * a2 - walls.vel[w, 1]
-        dv2 = bodies.vel[b, 2] + w0 * a1 - w1 * a0 - walls.vel[w, 2]
-        spin_n = 0.5 * (w0 * n0 + w1 * n1 + w2 * n2)
-        g0, g1, g2, f_n, sliding = contact_force(
-            h, n0, n1, n2, dv0, dv1, dv2, spin_n, overlap, kn, ks, cn, mu, dt
-        )
-        walls.sphere_force[s, w, 0] = g0
-        walls.sphere_force[s, w, 1] = g1
-        walls.sphere_force[s, w, 2] = g2
-        f0 += g0
-        f1 += g1
-        f2 += g2
-        t0 += a1 * g2 - a2 * g1
-        t1 += a2 * g0 - a0 * g2
-        t2 += a0 * g1 - a1 * g0
-        ratio = overlap / r
-        if ratio > s_worst:
-            s_worst = ratio
-    spheres.force[s, 0] = f0
-    spheres.force[s, 1] = f1
-    spheres.force[s, 2] = f2
-    spheres.torque[s, 0] = t0
-    spheres.torque[s, 1] = t1
-    spheres.torque[s, 2] = t2
-    return s_worst
+            hist[s, w, 0] = h0
+            hist[s, w, 1] = h1
+            hist[s, w, 2] = h2
+            wsf[s, w, 0] = g0
+            wsf[s, w, 1] = g1
+            wsf[s, w, 2] = g2
+            f0 += g0
+            f1 += g1
+            f2 += g2
+            t0 += a1 * g2 - a2 * g1
+            t1 += a2 * g0 - a0 * g2
+            t2 += a0 * g1 - a1 * g0
+            ratio = overlap / r
+            if ratio > worst:
+                worst = ratio
+        sforce[s, 0] = f0
+        sforce[s, 1] = f1
+        sforce[s, 2] = f2
+        storque[s, 0] = t0
+        storque[s, 1] = t1
+        storque[s, 2] = t2
+    return worst
 
 
 def _sphere_forces(bodies, spheres, pairs, walls, mats, params):
@@ -129,10 +148,10 @@ def _sphere_forces(bodies, spheres, pairs, walls, mats, params):
     dt = params[P_DT]
     xi = params[P_XI]
     ns = spheres.radius.shape[0]
-    nw = walls.mode.shape[0]
+    nblocks = (ns + BLOCK - 1) // BLOCK
     worst = 0.0
-    for s in prange(ns):
-        worst = max(worst, _sphere_total(s, bodies, spheres, pairs, walls, mats, dt, xi, nw))
+    for c in prange(nblocks):
+        worst = max(worst, _sphere_block(c * BLOCK, min(ns, (c + 1) * BLOCK), bodies, spheres, pairs, walls, mats, dt, xi))
     return worst
 
 

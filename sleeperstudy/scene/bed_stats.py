@@ -6,8 +6,8 @@ Definitions (docs/bed.md):
 - porosity (whole bed): 1 - V_solid / (L W height), V_solid the sphere volume below
   ``height`` inside the box;
 - porosity (interior): the same in a sampling box inset from the side walls by
-  max(0.1 m, 2 major axes), from z = 2 major axes up to height - 2 major axes (no wall
-  or surface layer effects, which loosen the packing within about one stone);
+  max(0.1 m, 1.5 major axes), from z = 1 major axis up to height - 1 major axis (away
+  from the wall and surface layers, where the packing is looser within about one stone);
 - coordination: 2 x (sphere-sphere contacts between different clumps) / clumps.
 """
 
@@ -42,9 +42,9 @@ def bed_statistics(scene, length: float, width: float, major_axis: float) -> dic
     height, height_max = surface_height(sp.pos, sp.radius, length, width, major_axis)
     h = float(sp.radius.min()) / 12.0
     phi = porosity(sp.pos, sp.radius, (-length / 2, -width / 2, 0.0), (length / 2, width / 2, height), h)
-    inset = max(0.1, 2 * major_axis)
-    lo = (-length / 2 + inset, -width / 2 + inset, 2 * major_axis)
-    hi = (length / 2 - inset, width / 2 - inset, height - 2 * major_axis)
+    inset = max(0.1, 1.5 * major_axis)
+    lo = (-length / 2 + inset, -width / 2 + inset, major_axis)
+    hi = (length / 2 - inset, width / 2 - inset, height - major_axis)
     phi_in = porosity(sp.pos, sp.radius, lo, hi, h) if min(np.subtract(hi, lo)) > 0 else float("nan")
     n = int(scene.pairs.start[-1])
     contacts = int(np.count_nonzero(scene.pairs.overlap[:n] > 0))

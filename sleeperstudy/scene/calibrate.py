@@ -146,7 +146,9 @@ def cantilever_mesh(length=2.6, width=0.26, height=0.16, stations=31, radius=0.0
     segments = (stations - 1) * factor
     if abs(segments - round(segments)) > 1e-9:
         raise ValueError(f"factor {factor} x {stations - 1} segments is not an integer")
-    return prism_mesh(factor * length, width, height, int(round(segments)) + 1, radius, centre=(0.5 * factor * length, 0, 0))
+    return prism_mesh(
+        factor * length, width, height, int(round(segments)) + 1, radius, centre=(0.5 * factor * length, 0, 0)
+    )
 
 
 def _profile(mesh, w_node, clamp, F, EI, L_beam, x0):
@@ -160,8 +162,18 @@ def _profile(mesh, w_node, clamp, F, EI, L_beam, x0):
     return x, w, w_eb, rms
 
 
-def static_cantilever(E_node, E_real=13.82e9, width=0.26, height=0.16, length=2.6, stations=31, radius=0.006,
-                      nu=0.167, force=2500.0, factor=3.0) -> CantileverResult:  # fmt: skip
+def static_cantilever(
+    E_node,
+    E_real=13.82e9,
+    width=0.26,
+    height=0.16,
+    length=2.6,
+    stations=31,
+    radius=0.006,
+    nu=0.167,
+    force=2500.0,
+    factor=3.0,
+) -> CantileverResult:
     """Linear static solve of the clamped cantilever (all dofs of the first station fixed)."""
     t0 = time.perf_counter()
     mesh = cantilever_mesh(length, width, height, stations, radius, factor)
@@ -179,9 +191,19 @@ def static_cantilever(E_node, E_real=13.82e9, width=0.26, height=0.16, length=2.
     tip_eb = force * L_beam**3 / (3.0 * EI)
     x, w, w_eb, rms = _profile(mesh, w_node, clamp, force, EI, L_beam, mesh.nodes[clamp, 0].mean())
     tip_d = float(w_node[tip].mean())
-    return CantileverResult("static", E_node, tip_d, tip_eb, tip_d / tip_eb - 1.0, rms / tip_eb,
-                            E_node * tip_d / tip_eb, x.tolist(), w.tolist(), w_eb.tolist(),
-                            time.perf_counter() - t0)  # fmt: skip
+    return CantileverResult(
+        "static",
+        E_node,
+        tip_d,
+        tip_eb,
+        tip_d / tip_eb - 1.0,
+        rms / tip_eb,
+        E_node * tip_d / tip_eb,
+        x.tolist(),
+        w.tolist(),
+        w_eb.tolist(),
+        time.perf_counter() - t0,
+    )
 
 
 def analytic_modulus(E_real=13.82e9, width=0.26, height=0.16, radius=0.006) -> float:
@@ -212,8 +234,20 @@ class Calibration:
         return asdict(self)
 
 
-def calibrate(target_mass=74.63, E_real=13.82e9, width=0.26, height=0.16, length=2.6, stations=31, radius=0.006,
-              nu=0.167, force=2500.0, factor=3.0, dynamic: bool = True, **dyn_kw) -> Calibration:  # fmt: skip
+def calibrate(
+    target_mass=74.63,
+    E_real=13.82e9,
+    width=0.26,
+    height=0.16,
+    length=2.6,
+    stations=31,
+    radius=0.006,
+    nu=0.167,
+    force=2500.0,
+    factor=3.0,
+    dynamic: bool = True,
+    **dyn_kw,
+) -> Calibration:
     """Node density and modulus three ways (analytic, static, dynamic at E_static)."""
     mesh = prism_mesh(length, width, height, stations, radius)
     rho = density_for_mass(mesh, target_mass)
@@ -225,8 +259,44 @@ def calibrate(target_mass=74.63, E_real=13.82e9, width=0.26, height=0.16, length
     if dynamic:
         from .sleeper_engine import dynamic_cantilever
 
-        dyn = dynamic_cantilever(st.E_calibrated, rho=rho, E_real=E_real, width=width, height=height, length=length,
-                                 stations=stations, radius=radius, nu=nu, force=force, factor=factor, **dyn_kw)  # fmt: skip
-    return Calibration(target_mass, rho, mass, E_real, width, height, length, stations, radius, e_an,
-                       st.E_calibrated, None if dyn is None else dyn.E_calibrated, asdict(st),
-                       None if dyn is None else asdict(dyn))  # fmt: skip
+        dyn = dynamic_cantilever(
+            st.E_calibrated,
+            rho=rho,
+            E_real=E_real,
+            width=width,
+            height=height,
+            length=length,
+            stations=stations,
+            radius=radius,
+            nu=nu,
+            force=force,
+            factor=factor,
+            **dyn_kw,
+        )
+    return Calibration(
+        target_mass,
+        rho,
+        mass,
+        E_real,
+        width,
+        height,
+        length,
+        stations,
+        radius,
+        e_an,
+        st.E_calibrated,
+        None if dyn is None else dyn.E_calibrated,
+        asdict(st),
+        None if dyn is None else asdict(dyn),
+    )
+
+
+def load_calibration(path) -> dict:
+    """Read a ``sleeperstudy calibrate --out`` file; returns the node material for a study:
+    ``rho`` [kg/m3] and ``E`` [Pa] (the dynamic value when present, else the static one)."""
+    import json
+    from pathlib import Path
+
+    data = json.loads(Path(path).read_text())
+    E = data.get("E_dynamic") or data["E_static"]
+    return {"rho": float(data["rho_node"]), "E": float(E), "radius": float(data["radius"]), "source": str(path)}

@@ -102,7 +102,7 @@ def rebuild(scene: Scene) -> None:
         new = empty_pairs(ns, int(total * 1.5) + 16 if total > cap else cap)
         new.start[:] = start
         neighbours.fill_pairs(sp.pos, sp.radius, sp.body, skin, lo, dims, cell, cstart, items, start, new.j)
-        neighbours.carry_history(old.start, old.j, old.fs, new.start, new.j, new.fs)
+        neighbours.carry_history(old, new)
         neighbours.build_transpose(new.start, new.j, new.tstart, new.tpair)
         scene.pairs = new
         sp.ref_pos[:] = sp.pos

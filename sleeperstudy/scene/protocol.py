@@ -37,6 +37,8 @@ class Job:
         self.ctl: dict = {}
         self.rng_state = None
         self.extra: dict = {}  # {group: {name: array}} saved with every checkpoint
+        self.extra_fn = None  # callable -> more extra groups (e.g. the sleeper model), at save time
+        self.runner = None  # runner(scene, duration, chunk, on_chunk); default engine.run
         self.stage_wall: dict[str, float] = {}
         self.stage_steps: dict[str, int] = {}
         self.stage_sim: dict[str, float] = {}
@@ -48,7 +50,7 @@ class Job:
         info = dict(stage=stage, ctl=ctl, wall=self.stage_wall, steps=self.stage_steps, sim=self.stage_sim)
         save_checkpoint(
             path or self.run_dir / RESUME_FILE, self.scene, self.config_json, self.phase, json.dumps(info),
-            rng_state=self.rng_state, extra=self.extra,
+            rng_state=self.rng_state, extra=self.extra | (self.extra_fn() if self.extra_fn else {}),
         )  # fmt: skip
         self._last_save = time.time()
 
@@ -113,7 +115,10 @@ class Job:
 
         remaining = ctl["t_end"] - sc.time if np.isfinite(ctl["t_end"]) else None
         if remaining is None or remaining > 0.5 * sc.params[0]:
-            engine.run(sc, duration=remaining, chunk=chunk, on_chunk=hook)
+            if self.runner is None:
+                engine.run(sc, duration=remaining, chunk=chunk, on_chunk=hook)
+            else:
+                self.runner(sc, remaining, chunk, hook)
         name = self.stage_name
         self.stage_wall[name] = self.stage_wall.get(name, 0.0) + time.time() - wall0
         self.stage_steps[name] = self.stage_steps.get(name, 0) + int(sc.step[0]) - steps0

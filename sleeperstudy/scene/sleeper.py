@@ -126,7 +126,9 @@ def _topology(nodes, links, facets, radius, where: str = "mesh") -> SleeperMesh:
                             seen.add(int(g))
                             stack.append(int(g))
             if len(seen) != around.size:
-                raise MeshError(f"{where}: non-manifold vertex {v} (its facets form {around.size - len(seen) + 1}+ fans)")
+                raise MeshError(
+                    f"{where}: non-manifold vertex {v} (its facets form {around.size - len(seen) + 1}+ fans)"
+                )
     lonely = np.setdiff1d(np.arange(nn), uniq.ravel())
     if lonely.size:
         raise MeshError(
@@ -178,8 +180,14 @@ def prism_mesh(
         raise MeshError("prism_mesh: length, width, height and radius must be > 0")
     ns = int(stations)
     xs = np.linspace(-0.5 * length, 0.5 * length, ns)
-    corners = np.array([[-0.5 * width, -0.5 * height], [0.5 * width, -0.5 * height],
-                        [0.5 * width, 0.5 * height], [-0.5 * width, 0.5 * height]])  # fmt: skip
+    corners = np.array(
+        [
+            [-0.5 * width, -0.5 * height],
+            [0.5 * width, -0.5 * height],
+            [0.5 * width, 0.5 * height],
+            [-0.5 * width, 0.5 * height],
+        ]
+    )
     nodes = np.zeros((4 * ns, 3))
     nodes[:, 0] = np.repeat(xs, 4)
     nodes[:, 1] = np.tile(corners[:, 0], ns)
@@ -252,8 +260,15 @@ def merge_vertices(vertices: np.ndarray, tol: float) -> tuple[np.ndarray, np.nda
     return v[np.sort(first)], new_id_of_root[roots]
 
 
-def from_triangles(vertices, triangles, edges=None, radius: float = 0.006, tol: float | None = None,
-                   drop_unused: bool = False, where: str = "mesh") -> SleeperMesh:  # fmt: skip
+def from_triangles(
+    vertices,
+    triangles,
+    edges=None,
+    radius: float = 0.006,
+    tol: float | None = None,
+    drop_unused: bool = False,
+    where: str = "mesh",
+) -> SleeperMesh:
     """SleeperMesh from a triangle soup (+ optional extra edges), duplicates merged within ``tol``.
 
     tol defaults to 1e-9 times the bounding-box diagonal. Connections are the triangle edges

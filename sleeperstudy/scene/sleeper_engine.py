@@ -67,11 +67,11 @@ class SleeperModel:
     def contact_table(self) -> dict:
         """Active contacts of the last step: sphere, point, force on the sleeper, normal, overlap."""
         sc = self.contacts
-        nc = int(sc.n_cand[0])
+        nc = int(sc.n_eval[0])
         on = sc.c_overlap[:nc] > 0
         ci, k = np.nonzero(on)
         return dict(
-            sphere=sc.cand_sphere[:nc][ci],
+            sphere=sc.c_sphere[ci],
             point=sc.c_point[ci, k].copy(),
             force=sc.c_force[ci, k].copy(),
             normal=sc.c_normal[ci, k].copy(),
@@ -118,20 +118,43 @@ def append_bodies(a: Bodies, b: Bodies) -> Bodies:
 def empty_contacts(mesh, node_body, ns, ext, cap=256, fcap=4096) -> SleeperContacts:
     nn = mesh.n_nodes
     return SleeperContacts(
-        node_body=np.ascontiguousarray(node_body, np.int64), facets=mesh.facets.copy(),
-        facet_links=mesh.facet_links.copy(), links=mesh.links.copy(), ext=np.asarray(ext, float),
-        skin=np.zeros(1), ref_node_pos=np.zeros((nn, 3)), n_cand=np.zeros(1, np.int64),
-        cand_sphere=np.zeros(cap, np.int64), cand_start=np.zeros(cap + 1, np.int64),
-        cand_facet=np.zeros(fcap, np.int64), hist=np.zeros((ns, MAXC, 3)), hnormal=np.zeros((ns, MAXC, 3)),
-        hactive=np.zeros((ns, MAXC), np.int64), c_nodes=np.full((cap, MAXC, 3), -1, np.int64),
-        c_w=np.zeros((cap, MAXC, 3)), c_force=np.zeros((cap, MAXC, 3)), c_torque=np.zeros((cap, MAXC, 3)),
-        c_point=np.zeros((cap, MAXC, 3)), c_normal=np.zeros((cap, MAXC, 3)), c_overlap=np.zeros((cap, MAXC)),
-        c_kn=np.zeros((cap, MAXC)), c_key=np.zeros((cap, MAXC), np.int64), s_key=np.zeros((cap, MAXF), np.int64),
-        s_facet=np.zeros((cap, MAXF), np.int64), s_d=np.zeros((cap, MAXF)), s_p=np.zeros((cap, MAXF, 3)),
-        s_w=np.zeros((cap, MAXF, 3)), s_nodes=np.zeros((cap, MAXF, 3), np.int64),
-        s_keep=np.zeros((cap, MAXF), np.int64), cforce=np.zeros((nn, 3)), ctorque=np.zeros((nn, 3)),
-        count=np.zeros(1, np.int64), overflow=np.zeros(1, np.int64),
-    )  # fmt: skip
+        node_body=np.ascontiguousarray(node_body, np.int64),
+        facets=mesh.facets.copy(),
+        facet_links=mesh.facet_links.copy(),
+        links=mesh.links.copy(),
+        ext=np.asarray(ext, float),
+        skin=np.zeros(1),
+        ref_node_pos=np.zeros((nn, 3)),
+        n_cand=np.zeros(1, np.int64),
+        cand_sphere=np.zeros(cap, np.int64),
+        cand_start=np.zeros(cap + 1, np.int64),
+        cand_facet=np.zeros(fcap, np.int64),
+        hist=np.zeros((ns, MAXC, 3)),
+        hnormal=np.zeros((ns, MAXC, 3)),
+        hactive=np.zeros((ns, MAXC), np.int64),
+        c_nodes=np.full((cap, MAXC, 3), -1, np.int64),
+        c_w=np.zeros((cap, MAXC, 3)),
+        c_force=np.zeros((cap, MAXC, 3)),
+        c_torque=np.zeros((cap, MAXC, 3)),
+        c_point=np.zeros((cap, MAXC, 3)),
+        c_normal=np.zeros((cap, MAXC, 3)),
+        c_overlap=np.zeros((cap, MAXC)),
+        c_kn=np.zeros((cap, MAXC)),
+        c_key=np.zeros((cap, MAXC), np.int64),
+        c_sphere=np.zeros(cap, np.int64),
+        n_eval=np.zeros(1, np.int64),
+        s_key=np.zeros((cap, MAXF), np.int64),
+        s_facet=np.zeros((cap, MAXF), np.int64),
+        s_d=np.zeros((cap, MAXF)),
+        s_p=np.zeros((cap, MAXF, 3)),
+        s_w=np.zeros((cap, MAXF, 3)),
+        s_nodes=np.zeros((cap, MAXF, 3), np.int64),
+        s_keep=np.zeros((cap, MAXF), np.int64),
+        cforce=np.zeros((nn, 3)),
+        ctorque=np.zeros((nn, 3)),
+        count=np.zeros(1, np.int64),
+        overflow=np.zeros(1, np.int64),
+    )
 
 
 def rebuild_candidates(bodies, spheres, sc: SleeperContacts, skin: float) -> SleeperContacts:
@@ -154,12 +177,34 @@ def rebuild_candidates(bodies, spheres, sc: SleeperContacts, skin: float) -> Sle
 
 
 def empty_contacts_like(sc: SleeperContacts, cap: int, fcap: int) -> SleeperContacts:
-    """Same mesh, history and node sums, larger candidate capacity (per-step rows are rebuilt)."""
+    """Same mesh, history, node sums and last contacts, larger candidate capacity."""
     nn = sc.node_body.shape[0]
     fresh = empty_contacts(_MeshView(sc), sc.node_body, sc.hist.shape[0], sc.ext, cap, fcap)
-    return fresh._replace(hist=sc.hist, hnormal=sc.hnormal, hactive=sc.hactive, cforce=sc.cforce,
-                          ctorque=sc.ctorque, count=sc.count, overflow=sc.overflow,
-                          ref_node_pos=np.zeros((nn, 3)))  # fmt: skip
+    n = int(sc.n_eval[0])
+    for name in (
+        "c_nodes",
+        "c_w",
+        "c_force",
+        "c_torque",
+        "c_point",
+        "c_normal",
+        "c_overlap",
+        "c_kn",
+        "c_key",
+        "c_sphere",
+    ):
+        getattr(fresh, name)[:n] = getattr(sc, name)[:n]
+    fresh.n_eval[0] = n
+    return fresh._replace(
+        hist=sc.hist,
+        hnormal=sc.hnormal,
+        hactive=sc.hactive,
+        cforce=sc.cforce,
+        ctorque=sc.ctorque,
+        count=sc.count,
+        overflow=sc.overflow,
+        ref_node_pos=np.zeros((nn, 3)),
+    )
 
 
 class _MeshView:
@@ -172,9 +217,22 @@ class _MeshView:
         self.links = sc.links
 
 
-def add_sleeper(scene: Scene, mesh: SleeperMesh, rho=10245.0, E=424e9, nu=0.167, coh_n=1e99, coh_s=1e99,
-                E_ext=51.409e9, nu_ext=0.167, mu_ext=0.7, contact_radius="virtual_sphere", theta_merge=30.0,
-                block_y=True, offset=(0.0, 0.0, 0.0)) -> SleeperModel:  # fmt: skip
+def add_sleeper(
+    scene: Scene,
+    mesh: SleeperMesh,
+    rho=10245.0,
+    E=424e9,
+    nu=0.167,
+    coh_n=1e99,
+    coh_s=1e99,
+    E_ext=51.409e9,
+    nu_ext=0.167,
+    mu_ext=0.7,
+    contact_radius="virtual_sphere",
+    theta_merge=30.0,
+    block_y=True,
+    offset=(0.0, 0.0, 0.0),
+) -> SleeperModel:
     """Append the sleeper's nodes to ``scene.bodies`` (shifted by ``offset``) and build its model.
 
     Defaults are the thesis values (PHYSICS.md sec. 1, 4). ``block_y`` blocks every node's y
@@ -183,8 +241,9 @@ def add_sleeper(scene: Scene, mesh: SleeperMesh, rho=10245.0, E=424e9, nu=0.167,
     """
     if contact_radius not in ("virtual_sphere", "wall_like"):
         raise ValueError(f"contact_radius {contact_radius!r}: expected 'virtual_sphere' or 'wall_like'")
-    shifted = SleeperMesh(mesh.nodes + np.asarray(offset, float), mesh.links, mesh.facets, mesh.radius,
-                          mesh.facet_links, mesh.link_facets)  # fmt: skip
+    shifted = SleeperMesh(
+        mesh.nodes + np.asarray(offset, float), mesh.links, mesh.facets, mesh.radius, mesh.facet_links, mesh.link_facets
+    )
     nb = node_bodies(shifted, rho, BLOCK_Y if block_y else 0)
     first = scene.bodies.mass.shape[0]
     scene.bodies = append_bodies(scene.bodies, nb)
@@ -195,9 +254,16 @@ def add_sleeper(scene: Scene, mesh: SleeperMesh, rho=10245.0, E=424e9, nu=0.167,
     mode = WALL_LIKE if contact_radius == "wall_like" else 0
     ext = [E_ext, nu_ext, mu_ext, mode, shifted.radius, math.cos(math.radians(theta_merge))]
     sc = empty_contacts(shifted, node_body, scene.spheres.radius.shape[0], ext)
-    model = SleeperModel(shifted, node_body, links, no_loads(), sc, nk,
-                         dict(E=E, nu=nu, rho=rho, coh_n=coh_n, coh_s=coh_s),
-                         dict(E=E_ext, nu=nu_ext, mu=mu_ext, contact_radius=contact_radius, theta_merge=theta_merge))  # fmt: skip
+    model = SleeperModel(
+        shifted,
+        node_body,
+        links,
+        no_loads(),
+        sc,
+        nk,
+        dict(E=E, nu=nu, rho=rho, coh_n=coh_n, coh_s=coh_s),
+        dict(E=E_ext, nu=nu_ext, mu=mu_ext, contact_radius=contact_radius, theta_merge=theta_merge),
+    )
     scene.bodies.kext[node_body] = nk
     scene.rebuilds[0] = 0  # next run rebuilds lists and dt with the sleeper present
     return model
@@ -217,8 +283,9 @@ def railhead_loads(model: SleeperModel, x_left: float, x_right: float, signal, f
         group += [g] * len(sel)
     sig = np.zeros(8)
     sig[: len(signal)] = signal
-    model.loads = Loads(np.array(nodes, np.int64), np.array(share, float), np.array(group, np.int64),
-                        np.asarray(factors, float), sig)  # fmt: skip
+    model.loads = Loads(
+        np.array(nodes, np.int64), np.array(share, float), np.array(group, np.int64), np.asarray(factors, float), sig
+    )
     return model.loads
 
 
@@ -245,15 +312,26 @@ def run_coupled(scene: Scene, model: SleeperModel, duration=None, steps=None, ch
     ``on_chunk(scene, model)`` runs between chunks and may return True to stop.
     """
     if scene.rebuilds[0] == 0 or model.contacts.skin[0] == 0.0:
-        rebuild_coupled(scene, model)
+        rebuild_coupled(scene, model)  # first run, after add_sleeper or after a restore
     t_end = scene.time + duration if duration is not None else np.inf
     left = steps if steps is not None else np.iinfo(np.int64).max
     done = 0
     while left > 0 and scene.time < t_end - 0.5 * scene.params[P_DT]:
         status, n, worst, _ = advance_coupled(
-            scene.bodies, scene.spheres, scene.pairs, scene.walls, scene.mats, scene.params, model.links,
-            model.loads, model.contacts, scene.clock, scene.step, min(chunk, left), t_end,
-        )  # fmt: skip
+            scene.bodies,
+            scene.spheres,
+            scene.pairs,
+            scene.walls,
+            scene.mats,
+            scene.params,
+            model.links,
+            model.loads,
+            model.contacts,
+            scene.clock,
+            scene.step,
+            min(chunk, left),
+            t_end,
+        )
         done += n
         left -= n
         if status == REBUILD:
@@ -282,8 +360,18 @@ class SleeperOnly:
     ctorque: np.ndarray
 
 
-def sleeper_only(mesh: SleeperMesh, rho=10245.0, E=424e9, nu=0.167, coh_n=1e99, coh_s=1e99, damping=0.2,
-                 gravity=(0.0, 0.0, -9.81), safety=0.7, blocked=None) -> SleeperOnly:  # fmt: skip
+def sleeper_only(
+    mesh: SleeperMesh,
+    rho=10245.0,
+    E=424e9,
+    nu=0.167,
+    coh_n=1e99,
+    coh_s=1e99,
+    damping=0.2,
+    gravity=(0.0, 0.0, -9.81),
+    safety=0.7,
+    blocked=None,
+) -> SleeperOnly:
     """A sleeper on its own; dt from the link network (Gershgorin bound), ``blocked`` (nn,) masks."""
     nb = node_bodies(mesh, rho)
     if blocked is not None:
@@ -308,8 +396,18 @@ def run_sleeper_only(so: SleeperOnly, duration=None, steps=None, chunk=5000, on_
     left = steps if steps is not None else np.iinfo(np.int64).max
     done = 0
     while left > 0 and so.clock[0] < t_end - 0.5 * so.params[P_DT]:
-        status, n, _ = advance_sleeper_only(so.bodies, so.model.links, so.model.loads, so.cforce, so.ctorque,
-                                            so.params, so.clock, so.step, min(chunk, left), t_end)  # fmt: skip
+        status, n, _ = advance_sleeper_only(
+            so.bodies,
+            so.model.links,
+            so.model.loads,
+            so.cforce,
+            so.ctorque,
+            so.params,
+            so.clock,
+            so.step,
+            min(chunk, left),
+            t_end,
+        )
         done += n
         left -= n
         if status != 0:
@@ -319,9 +417,23 @@ def run_sleeper_only(so: SleeperOnly, duration=None, steps=None, chunk=5000, on_
     return done
 
 
-def dynamic_cantilever(E_node, rho=10245.0, E_real=13.82e9, width=0.26, height=0.16, length=2.6, stations=31,
-                       radius=0.006, nu=0.167, force=2500.0, factor=3.0, damping=0.8, tol=2e-6,
-                       max_time=30.0, chunk_time=0.05) -> CantileverResult:  # fmt: skip
+def dynamic_cantilever(
+    E_node,
+    rho=10245.0,
+    E_real=13.82e9,
+    width=0.26,
+    height=0.16,
+    length=2.6,
+    stations=31,
+    radius=0.006,
+    nu=0.167,
+    force=2500.0,
+    factor=3.0,
+    damping=0.8,
+    tol=2e-6,
+    max_time=30.0,
+    chunk_time=0.05,
+) -> CantileverResult:
     """Cantilever of ``factor`` x the sleeper length, clamped at x = 0, ``force`` at the tip
     (shared by the tip nodes, constant), no gravity, integrated with local damping until the tip
     deflection changes by less than ``tol`` (relative) over ``chunk_time``."""
@@ -350,6 +462,64 @@ def dynamic_cantilever(E_node, rho=10245.0, E_real=13.82e9, width=0.26, height=0
     tip_eb = force * L_beam**3 / (3.0 * EI)
     x, w, w_eb, rms = _profile(mesh, w_node, clamp, force, EI, L_beam, mesh.nodes[clamp, 0].mean())
     tip_d = float(w_node[tip].mean())
-    return CantileverResult("dynamic", E_node, tip_d, tip_eb, tip_d / tip_eb - 1.0, rms / tip_eb,
-                            E_node * tip_d / tip_eb, x.tolist(), w.tolist(), w_eb.tolist(),
-                            time.perf_counter() - t0, int(steps))  # fmt: skip
+    return CantileverResult(
+        "dynamic",
+        E_node,
+        tip_d,
+        tip_eb,
+        tip_d / tip_eb - 1.0,
+        rms / tip_eb,
+        E_node * tip_d / tip_eb,
+        x.tolist(),
+        w.tolist(),
+        w_eb.tolist(),
+        time.perf_counter() - t0,
+        int(steps),
+    )
+
+
+# --------------------------------------------------------------------------- checkpoints
+
+_SAVED_CONTACT_FIELDS = SleeperContacts._fields
+
+
+def sleeper_arrays(model: SleeperModel) -> dict:
+    """Flat {name: array} of everything a SleeperModel needs to resume (for the checkpoint's
+    ``extra`` group): mesh, links with their state, loads, the contact record with its shear
+    history and last contacts (so the first time step after a restore sees them too)."""
+    out = {
+        f"mesh.{k}": np.asarray(getattr(model.mesh, k))
+        for k in ("nodes", "links", "facets", "facet_links", "link_facets")
+    }
+    out["mesh.radius"] = np.array(model.mesh.radius)
+    out["node_body"] = model.node_body
+    out["node_kext"] = model.node_kext
+    out.update({f"links.{k}": v for k, v in model.links._asdict().items()})
+    out.update({f"loads.{k}": v for k, v in model.loads._asdict().items()})
+    if model.contacts is not None:
+        out.update({f"contacts.{k}": getattr(model.contacts, k) for k in _SAVED_CONTACT_FIELDS})
+    for group, d in (("internal", model.internal), ("external", model.external)):
+        for k, v in d.items():
+            out[f"{group}.{k}"] = np.array(v)
+    return out
+
+
+def sleeper_from_arrays(arrays: dict) -> SleeperModel:
+    """Inverse of :func:`sleeper_arrays`."""
+    a = {k: np.asarray(v) for k, v in arrays.items()}
+    mesh = SleeperMesh(
+        a["mesh.nodes"],
+        a["mesh.links"],
+        a["mesh.facets"],
+        float(a["mesh.radius"]),
+        a["mesh.facet_links"],
+        a["mesh.link_facets"],
+    )
+    links = Links(**{k: a[f"links.{k}"].copy() for k in Links._fields})
+    loads = Loads(**{k: a[f"loads.{k}"].copy() for k in Loads._fields})
+    internal = {k[9:]: a[k].item() for k in a if k.startswith("internal.")}
+    external = {k[9:]: a[k].item() for k in a if k.startswith("external.")}
+    sc = None
+    if "contacts.hist" in a:
+        sc = SleeperContacts(**{k: a[f"contacts.{k}"].copy() for k in _SAVED_CONTACT_FIELDS})
+    return SleeperModel(mesh, a["node_body"].copy(), links, loads, sc, a["node_kext"].copy(), internal, external)

@@ -91,8 +91,18 @@ def _msh_sections(path):
 
 
 # element type -> (number of nodes, kind)
-_MSH_TYPES = {1: (2, "edge"), 2: (3, "tri"), 3: (4, "quad"), 4: (4, "vol"), 5: (8, "vol"), 6: (6, "vol"),
-              7: (5, "vol"), 15: (1, "point"), 8: (3, "edge2"), 9: (6, "tri2")}  # fmt: skip
+_MSH_TYPES = {
+    1: (2, "edge"),
+    2: (3, "tri"),
+    3: (4, "quad"),
+    4: (4, "vol"),
+    5: (8, "vol"),
+    6: (6, "vol"),
+    7: (5, "vol"),
+    15: (1, "point"),
+    8: (3, "edge2"),
+    9: (6, "tri2"),
+}
 
 
 def read_msh(path):
@@ -163,8 +173,11 @@ def read_msh(path):
         raise MeshError(f"{path}: an element refers to an undefined node tag {exc}") from None
     if not tri:
         raise MeshError(f"{path}: no triangles (a PFM shell needs a surface mesh)")
-    return (np.array(coords, float).reshape(-1, 3), np.array(tri, np.int64).reshape(-1, 3),
-            np.array(ed, np.int64).reshape(-1, 2))  # fmt: skip
+    return (
+        np.array(coords, float).reshape(-1, 3),
+        np.array(tri, np.int64).reshape(-1, 3),
+        np.array(ed, np.int64).reshape(-1, 2),
+    )
 
 
 def write_medit(path, vertices, triangles, edges=()):
@@ -187,7 +200,10 @@ def write_msh22(path, vertices, triangles):
     t = np.asarray(triangles, np.int64).reshape(-1, 3)
     with open(path, "w") as fh:
         fh.write("$MeshFormat\n2.2 0 8\n$EndMeshFormat\n")
-        fh.write(f"$Nodes\n{len(v)}\n" + "".join(f"{i + 1} {float(a)!r} {float(b)!r} {float(c)!r}\n" for i, (a, b, c) in enumerate(v)))
+        fh.write(
+            f"$Nodes\n{len(v)}\n"
+            + "".join(f"{i + 1} {float(a)!r} {float(b)!r} {float(c)!r}\n" for i, (a, b, c) in enumerate(v))
+        )
         fh.write("$EndNodes\n")
         fh.write(f"$Elements\n{len(t)}\n")
         fh.write("".join(f"{i + 1} 2 2 0 1 {a + 1} {b + 1} {c + 1}\n" for i, (a, b, c) in enumerate(t)))

@@ -122,3 +122,30 @@ def test_first_bending_frequency():
     half_periods = np.diff(np.sort(np.concatenate([cross, dcross])))
     f_dyn = 1.0 / (2.0 * half_periods.mean())
     assert f_dyn == pytest.approx(f_eig, rel=0.01)
+
+
+def test_calibrate_command_stores_a_usable_result(tmp_path):
+    """``sleeperstudy calibrate``: rho_node = m / (pi R^2 sum L) = 10245 kg/m3 for 74.63 kg and
+    E_node within 0.5 % of the thesis's 424 GPa (static); the JSON is read back by studies."""
+    import json
+
+    import typer
+    from typer.testing import CliRunner
+
+    from sleeperstudy.cli.calibrate import calibrate_command
+    from sleeperstudy.scene.calibrate import load_calibration
+
+    app = typer.Typer()
+    app.command("calibrate")(calibrate_command)
+    app.command("noop")(lambda: None)
+    out = tmp_path / "cal.json"
+    res = CliRunner().invoke(app, ["calibrate", "--no-dynamic", "--json", "--out", str(out)])
+    assert res.exit_code == 0, res.output
+    data = json.loads(res.output)
+    assert data["rho_node"] == pytest.approx(10245.0, rel=1e-3)
+    assert data["E_static"] == pytest.approx(424e9, rel=5e-3)
+    assert abs(data["static"]["tip_error"]) < 1e-6
+    got = load_calibration(out)
+    assert got["rho"] == pytest.approx(data["rho_node"]) and got["E"] == pytest.approx(data["E_static"])
+    bad = CliRunner().invoke(app, ["calibrate", "--no-dynamic", "--node-radius", "0.1"])
+    assert bad.exit_code == 2 and "node radius" in bad.output

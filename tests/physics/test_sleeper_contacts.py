@@ -8,6 +8,7 @@ sec. 2.2.3; Yade FrictPhys), ``ks`` likewise with E nu, Coulomb cap ``mu f_n``.
 
 import math
 
+import numba
 import numpy as np
 import pytest
 
@@ -98,7 +99,11 @@ def test_free_and_convex_edges_not_missed_nor_doubled(where):
     if where.startswith("free"):
         mesh = plate()
         base = [(0.3, 0.07, 0.0), (0.3, 0.10, 0.0)] if where == "free_edge" else [(0.3, 0.2, 0.0)]
-        u = np.array([1.0, 0.0, 1.0]) / math.sqrt(2) if where == "free_edge" else np.array([1.0, 1.0, 1.0]) / math.sqrt(3)
+        u = (
+            np.array([1.0, 0.0, 1.0]) / math.sqrt(2)
+            if where == "free_edge"
+            else np.array([1.0, 1.0, 1.0]) / math.sqrt(3)
+        )
     else:
         mesh = prism_mesh()
         if where == "convex_edge":
@@ -120,8 +125,9 @@ def test_node_forces_sum_to_the_reaction():
     mesh = prism_mesh()
     rng = np.random.default_rng(5)
     n = 12
-    centres = np.column_stack([rng.uniform(-1.2, 1.2, n), rng.uniform(-0.12, 0.12, n),
-                               np.full(n, -0.08 - R_N - R_S + 8e-4)])  # fmt: skip
+    centres = np.column_stack(
+        [rng.uniform(-1.2, 1.2, n), rng.uniform(-0.12, 0.12, n), np.full(n, -0.08 - R_N - R_S + 8e-4)]
+    )
     scene, model = _scene(mesh, centres)
     _probe(scene, model, centres)
     vel = rng.normal(size=(n, 3)) * 0.3
@@ -146,6 +152,7 @@ def test_sliding_keeps_normal_force_and_shear_spring():
     direction = np.array([2.0, 1.0, 0.0]) / math.sqrt(5.0)
     start = np.array([0.15, 0.15, z]) - 0.0015 * direction  # passes through the node at (0.15, 0.15)
     scene, model = _scene(mesh, start)
+    numba.set_num_threads(1)  # thousands of tiny kernel calls: avoid thread wake-ups on a busy box
     dt = scene.params[0]
     v = 0.5
     fn, ft, keys, counts = [], [], set(), set()
@@ -158,6 +165,7 @@ def test_sliding_keeps_normal_force_and_shear_spring():
         ft.append(np.linalg.norm(F[:2]))
         keys.add(int(model.contacts.c_key[0, np.argmax(model.contacts.c_overlap[0])]))
         counts.add(model.contact_count)
+    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
     assert counts == {1}
     fn, ft = np.array(fn), np.array(ft)
     np.testing.assert_allclose(fn, KN * overlap, rtol=5e-3)
@@ -178,9 +186,9 @@ def test_fold_continuous_force_no_doubling(fold):
     mesh = plate(fold_deg=fold)
     xf = 3 * a
     t = math.tan(math.radians(fold))
-    overlap = 8e-4
-    xs = np.arange(xf - 0.03, xf + 0.03, 1e-4)
-    z0 = R_N + R_S - overlap + (0.0 if fold > 0 else 0.0)
+    overlap = 1.5e-3
+    xs = np.arange(xf - 0.025, xf + 0.025, 1e-4)
+    z0 = R_N + R_S - overlap
     centres = np.column_stack([xs, np.full_like(xs, 0.11), np.full_like(xs, z0)])
     scene, model = _scene(mesh, centres[:1])
     fmag = []
@@ -190,9 +198,7 @@ def test_fold_continuous_force_no_doubling(fold):
         fmag.append(np.linalg.norm(F))
     fmag = np.array(fmag)
     # exact distance to the two half-planes z = t |x - xf| (plus the fold line itself)
-    n1 = np.array([-t, 0, 1]) / math.hypot(t, 1)  # x < xf: z = -t (x - xf)
-    n2 = np.array([t, 0, 1]) / math.hypot(t, 1)
-    n1 = np.array([t, 0, 1]) / math.hypot(t, 1)
+    n1 = np.array([t, 0, 1]) / math.hypot(t, 1)  # x < xf: z = -t (x - xf)
     n2 = np.array([-t, 0, 1]) / math.hypot(t, 1)
     rel = centres - [xf, 0, 0]
     d1 = np.abs(rel @ n1)
@@ -206,8 +212,9 @@ def test_fold_continuous_force_no_doubling(fold):
     np.testing.assert_allclose(fmag, KN * (R_N + R_S - d), rtol=1e-3)
     jumps = np.abs(np.diff(fmag)) / fmag[:-1]
     assert jumps.max() < 0.01
-    if fold > 0:  # concave: overlap grows towards the fold, but never doubles
-        assert fmag.max() < 1.5 * KN * overlap
+    # at the fold (concave: the centre projects into both faces) a single, undoubled force
+    mid = np.argmin(np.abs(xs - xf))
+    assert fmag[mid] == pytest.approx(KN * (R_N + R_S - d[mid]), rel=1e-3)
 
 
 def test_wall_like_contact_radius():

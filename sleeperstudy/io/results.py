@@ -1,0 +1,53 @@
+"""Read a finished run's measurements in the shape ``pipeline.RESULT_KEYS`` documents."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from . import schema as S
+from .timeseries import read_group, read_summary
+
+
+def read_results(run_dir: Path, phase: str | None = None, with_summary: bool = True) -> dict:
+    run_dir = Path(run_dir)
+    path = run_dir / S.RESULT_FILE
+    if not path.exists():
+        raise FileNotFoundError(f"results: {path} does not exist (is the run finished?)")
+    summary = read_summary(path) if with_summary else {}
+    phase = phase or summary.get("phase")
+    if phase == "bed":
+        keys = ("mass", "clumps", "height", "porosity", "porosity_interior", "coordination")
+        return {k: summary.get(k) for k in keys} | {"summary": summary}
+    if phase == "load":
+        series = read_group(path, S.SERIES)
+        samples = read_group(path, S.SAMPLES)
+        static = read_group(path, S.STATIC)
+        t0 = float(static["t0"][0]) if "t0" in static else 0.0
+        out = dict(
+            time=series.get("time", np.zeros(0)) - t0,
+            contacts=series.get("sleeper_contacts", np.zeros(0)),
+            load_left=series.get("load_left", np.zeros(0)),
+            load_right=series.get("load_right", np.zeros(0)),
+            sleeper_kinetic=series.get("sleeper_kinetic", np.zeros(0)),
+            deflection_x=static.get("deflection_x", np.zeros(0)),
+            pressure_x=static.get("pressure_x", np.zeros(0)),
+            wall_time=summary.get("wall_time"),
+        )
+        out.update(samples)
+        if with_summary:
+            out["summary"] = summary
+        return out
+    if phase == "placement":
+        return {"summary": summary}
+    raise ValueError(f"results: {run_dir} has no phase summary; allowed phases: bed, placement, load")
+
+
+def read_json_summary(run_dir: Path) -> dict:
+    for name in ("load_summary.json", "placement_summary.json", "bed_summary.json"):
+        p = Path(run_dir) / name
+        if p.exists():
+            return json.loads(p.read_text())
+    return {}

@@ -1,0 +1,114 @@
+"""Cyclic loading (PHYSICS.md sec. 7, phase 4) from a placed sleeper, with the thesis's
+measurements at every load extreme (PHYSICS.md sec. 8)."""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ..config.models import RunConfig
+from ..dem._jit import set_threads
+from ..io import schema as S
+from ..io.checkpoint import save_checkpoint
+from ..io.timeseries import append_rows, truncate_after, write_static, write_summary
+from .measure import sleeper_kinetic, sleeper_sample
+from .placement import CYCLIC, attach, load_upstream
+from .protocol import Job
+from .sleeper_engine import set_signal
+from .sleeper_state import model_from_extra, model_to_extra
+
+
+def cyclic_load(cfg: RunConfig, run_dir: Path, placed_dir: Path, progress=None, checkpoint_every: float = 300.0) -> dict:
+    """F(t) = F_min + F_a (1 - cos 2 pi f (t - t0)) on both railheads for ``loading.cycles``
+    cycles; samples at every minimum t0 + k/f and maximum t0 + (k + 1/2)/f."""
+    set_threads(cfg.numerics.threads)
+    run_dir = Path(run_dir)
+    config_json = cfg.model_dump_json()
+    ld = cfg.loading
+    job = Job(run_dir, "load", config_json, progress=progress, checkpoint_every=checkpoint_every)
+    result = run_dir / S.RESULT_FILE
+    if job.try_resume():
+        attach(job, model_from_extra(job.extra))
+        job.extra = {k: v for k, v in job.extra.items() if not k.startswith("sleeper_")}
+        truncate_after(result, S.SAMPLES, "sample_time", job.scene.time)
+    elif result.exists():
+        result.unlink()
+    t0_wall = time.time()
+    half_period = 0.5 / ld.frequency
+    n_samples = 2 * ld.cycles + 1
+
+    def columns(sc):
+        m = job.model
+        from .measure import applied_loads
+
+        left, right = applied_loads(sc, m)
+        return dict(sleeper_contacts=m.contact_count, load_left=left, load_right=right,
+                    sleeper_kinetic=sleeper_kinetic(sc, m))  # fmt: skip
+
+    def start(job: Job, ctl):
+        scene, meta = load_upstream(placed_dir, "load")
+        model = model_from_extra(meta["extra"])
+        job.scene = scene
+        attach(job, model)
+        t0 = scene.time
+        set_signal(model, [CYCLIC, ld.fmin, ld.fmax, ld.frequency, t0])
+        job.extra["load"] = {"t0": np.array([t0])}
+
+    def cycles(job: Job, ctl):
+        t0 = float(job.extra["load"]["t0"][0])
+        for k in range(ctl.get("k", 0), n_samples):
+            target = t0 + k * half_period
+            if "t_end" not in ctl and target - job.scene.time > 0.5 * job.scene.params[0]:
+                job.advance(ctl, duration=target - job.scene.time, chunk=cfg.numerics.chunk_steps,
+                            columns=columns, sample_every=half_period / 20)  # fmt: skip
+            elif "t_end" in ctl:
+                job.advance(ctl, chunk=cfg.numerics.chunk_steps, columns=columns, sample_every=half_period / 20)
+            smp = sleeper_sample(job.scene, job.model, cfg)
+            if k == 0:
+                ctl["z0"] = [smp["z_left"], smp["z_right"]]
+                write_static(result, dict(deflection_x=smp["deflection_x"], pressure_x=smp["pressure_x"],
+                                          t0=np.array([t0])))  # fmt: skip
+            append_rows(result, S.SAMPLES, dict(
+                sample_time=smp["time"] - t0, sample_cycle=k // 2, sample_is_max=k % 2,
+                sample_contacts=smp["contacts"], deflection_z=smp["deflection_z"][None, :],
+                pressure=smp["pressure"][None, :],
+                settlement_left=ctl["z0"][0] - smp["z_left"], settlement_right=ctl["z0"][1] - smp["z_right"],
+                force_contacts=smp["force_contacts"], force_applied=smp["force_applied"],
+                contact_area_fraction=smp["contact_area_fraction"],
+            ))  # fmt: skip
+            ctl["k"] = k + 1
+
+    stages = [("start-loading", start), ("cyclic", cycles)]
+    job.run_stages(stages)
+    from ..io.results import read_results
+
+    res = read_results(run_dir, phase="load", with_summary=False)
+    is_max = res["sample_is_max"] == 1
+    off = (res["force_contacts"] - res["force_applied"]) / res["force_applied"]
+    summary = dict(
+        phase="load",
+        seed=cfg.seed,
+        preset=cfg.preset,
+        fmax=ld.fmax,
+        fmin=ld.fmin,
+        cycles=ld.cycles,
+        settlement_left=float(res["settlement_left"][-1]),
+        settlement_right=float(res["settlement_right"][-1]),
+        contacts_at_min=float(res["sample_contacts"][~is_max].mean()),
+        contacts_at_max=float(res["sample_contacts"][is_max].mean()) if is_max.any() else None,
+        force_balance_offset_at_max=float(off[is_max].mean()) if is_max.any() else None,
+        force_contacts_at_last_max=float(res["force_contacts"][is_max][-1]) if is_max.any() else None,
+        force_applied_at_last_max=float(res["force_applied"][is_max][-1]) if is_max.any() else None,
+        simulated_time=job.scene.time,
+        steps=int(job.scene.step[0]),
+        wall_time=sum(job.stage_wall.values()),
+        wall_time_this_call=time.time() - t0_wall,
+    )
+    save_checkpoint(run_dir / S.CHECKPOINT_FILE, job.scene, config_json, "load", "done",
+                    extra=job.extra | model_to_extra(job.model))  # fmt: skip
+    write_summary(result, summary)
+    (run_dir / "load_summary.json").write_text(json.dumps(summary, indent=2))
+    return summary
