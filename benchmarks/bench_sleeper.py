@@ -117,6 +117,28 @@ def _seat(base, sleeper_mesh, percentile=80.0):
     return level
 
 
+def _stage_times(scene, model, n=400) -> dict:
+    """Wall time of the sleeper's own per-step stages on a resting state (not the bed's)."""
+    from sleeperstudy.dem.advance_sleeper import sleeper_internal
+    from sleeperstudy.dem.pfm_contacts import sleeper_contacts
+
+    b, sp, sc = copy.deepcopy(scene.bodies), copy.deepcopy(scene.spheres), copy.deepcopy(model.contacts)
+    out = {}
+    for threads in (1, 2):
+        set_threads(threads)
+        sleeper_contacts(b, sp, scene.mats, scene.params, sc)
+        t = _median_time(lambda: [sleeper_contacts(b, sp, scene.mats, scene.params, sc) for _ in range(n)], 3)
+        out[f"contacts_{threads}_threads"] = t / n * 1e6
+    set_threads(1)
+    sleeper_internal(b, model.links, model.loads, 0.0, sc.cforce, sc.ctorque)
+    t = _median_time(
+        lambda: [sleeper_internal(b, model.links, model.loads, 0.0, sc.cforce, sc.ctorque) for _ in range(n)], 3
+    )
+    out["links_and_nodes"] = t / n * 1e6
+    set_threads(None)
+    return out
+
+
 def bench_bed(bed_path=None, steps=200, threads=(1, 2), settle=0.012) -> dict:
     if bed_path and Path(bed_path).exists():
         from sleeperstudy.io.checkpoint import load_checkpoint
@@ -146,6 +168,7 @@ def bench_bed(bed_path=None, steps=200, threads=(1, 2), settle=0.012) -> dict:
         dt_limited_by="sleeper node" if lim in set(model.node_body.tolist()) else "ballast body",
         runs=[],
     )
+    res["sleeper_stages_us_per_step"] = _stage_times(with_sleeper, model)
     for n in threads:
         set_threads(n)
         a = copy.deepcopy(base)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import sys
 import time
 from contextlib import contextmanager
@@ -32,6 +33,13 @@ def clean_errors():
     except KeyboardInterrupt:
         typer.echo("interrupted: the last checkpoint is kept; run the same command again to resume", err=True)
         raise typer.Exit(130) from None
+    except typer.Exit:
+        raise
+    except Exception as e:  # noqa: BLE001 - a bug: still one line, the traceback on request
+        if os.environ.get("SLEEPERSTUDY_DEBUG"):
+            raise
+        typer.echo(f"internal error: {type(e).__name__}: {e} (set SLEEPERSTUDY_DEBUG=1 for the traceback)", err=True)
+        raise typer.Exit(3) from None
 
 
 def emit(data: dict, as_json: bool, human: str) -> None:

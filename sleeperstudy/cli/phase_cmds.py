@@ -15,7 +15,8 @@ from .common import Progress, UserError, clean_errors, emit
 
 
 def _config(preset: str, seed: int, overrides: dict | None = None):
-    from ..config.models import RunConfig, preset as make_preset
+    from ..config.models import RunConfig
+    from ..config.models import preset as make_preset
 
     base = make_preset(preset).model_dump()
     base["seed"] = seed

@@ -432,6 +432,7 @@ def _candidate_block(blk, bodies, spheres, mats, sc, dt, xi, block):
 
 
 CAND_BLOCK = 16
+SERIAL_BLOCKS = 16  # up to 256 candidates run serially (same results either way)
 
 
 @jit
@@ -468,8 +469,13 @@ def sleeper_contacts(bodies, spheres, mats, params, sc):
     xi = params[P_XI]
     nblk = (sc.n_cand[0] + CAND_BLOCK - 1) // CAND_BLOCK
     worst = 0.0
-    for blk in prange(nblk):
-        worst = max(worst, _candidate_block(blk, bodies, spheres, mats, sc, dt, xi, CAND_BLOCK))
+    if nblk <= SERIAL_BLOCKS:
+        # a resting sleeper has tens of candidates: waking a thread team costs more than them
+        for blk in range(nblk):
+            worst = max(worst, _candidate_block(blk, bodies, spheres, mats, sc, dt, xi, CAND_BLOCK))
+    else:
+        for blk in prange(nblk):
+            worst = max(worst, _candidate_block(blk, bodies, spheres, mats, sc, dt, xi, CAND_BLOCK))
     _scatter(sc)
     return worst
 

@@ -329,12 +329,6 @@ def load_signal(t, sig):
 
 
 @jit
-def _gather_block(c, links, fext, text, cforce, ctorque):
-    """Nodes c*BLOCK .. (c+1)*BLOCK-1 (see gather_range)."""
-    gather_range(c * BLOCK, min((c + 1) * BLOCK, links.node_body.shape[0]), links, fext, text, cforce, ctorque)
-
-
-@jit
 def gather_range(lo, hi, links, fext, text, cforce, ctorque):
     """Nodes lo .. hi-1: sum of their links (CSR order) + contact reactions."""
     # unpack once: array fields read through a namedtuple inside a loop are reloaded every time
@@ -375,26 +369,6 @@ def gather_range(lo, hi, links, fext, text, cforce, ctorque):
         text[b, 0] = t0
         text[b, 1] = t1
         text[b, 2] = t2
-
-
-@pjit
-def gather_nodes(bodies, links, loads, t, cforce, ctorque):
-    """fext / text of every node = its links + contact reactions (cforce, ctorque (nn, 3)) +
-    prescribed load ``share F(t) factor[group]`` (owner-computes per node, fixed sum order)."""
-    fext = bodies.fext
-    text = bodies.text
-    F = load_signal(t, loads.signal)
-    nblocks = (links.node_body.shape[0] + BLOCK - 1) // BLOCK
-    for c in prange(nblocks):
-        _gather_block(c, links, fext, text, cforce, ctorque)
-    # prescribed loads: few nodes, serial, after the owner pass
-    for q in range(loads.node.shape[0]):
-        b = links.node_body[loads.node[q]]
-        s = F * loads.factor[loads.group[q]]
-        fext[b, 0] += s * loads.share[q, 0]
-        fext[b, 1] += s * loads.share[q, 1]
-        fext[b, 2] += s * loads.share[q, 2]
-    return F
 
 
 Loads = namedtuple(

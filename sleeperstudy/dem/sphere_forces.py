@@ -72,12 +72,18 @@ def _sphere_block(lo, hi, bodies, spheres, pairs, walls, mats, dt, xi):
         x0, x1, x2 = pos[s, 0], pos[s, 1], pos[s, 2]
         ms = smat[s]
         for w in range(nw):
+            if wactive[w] == 0:
+                if wsf[s, w, 0] != 0.0 or wsf[s, w, 1] != 0.0 or wsf[s, w, 2] != 0.0 or hist[s, w, 0] != 0.0:
+                    for k in range(3):
+                        hist[s, w, k] = 0.0
+                        wsf[s, w, k] = 0.0
+                continue
             e0 = x0 - wpos[w, 0]
             e1 = x1 - wpos[w, 1]
             e2 = x2 - wpos[w, 2]
             m0, m1, m2 = wnormal[w, 0], wnormal[w, 1], wnormal[w, 2]
             d = e0 * m0 + e1 * m1 + e2 * m2
-            inside = wactive[w] != 0 and abs(d) < r
+            inside = abs(d) < r
             if inside:
                 u0, u1, u2 = wu[w, 0], wu[w, 1], wu[w, 2]
                 v0 = m1 * u2 - m2 * u1

@@ -11,11 +11,11 @@ from pathlib import Path
 import numpy as np
 
 from ..config.models import RunConfig
+from ..dem._jit import set_threads
+from ..dem.contact_law import damping_ratio_from_restitution
 from ..io import schema as S
 from ..io.checkpoint import save_checkpoint
 from ..io.timeseries import write_summary
-from ..dem._jit import set_threads
-from ..dem.contact_law import damping_ratio_from_restitution
 from . import engine
 from .assemble import box_walls, clumps_from_template, make_walls
 from .bed_stats import bed_statistics

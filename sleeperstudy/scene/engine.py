@@ -153,30 +153,42 @@ def use_parallel(scene: Scene) -> bool:
     return numba.get_num_threads() > 1 and scene.spheres.radius.size >= PARALLEL_MIN_SPHERES
 
 
-def run(scene: Scene, duration: float | None = None, steps: int | None = None, chunk: int = 2000, on_chunk=None):
-    """Advance by ``duration`` [s] or ``steps``; ``on_chunk(scene)`` runs between chunks and
-    may return True to stop early (rare decisions: reverse a plate, stop when settled).
-    Chunks end at multiples of ``chunk`` in the absolute step count (and at rebuilds,
-    which depend only on the state), so a run resumed from a checkpoint sees its
-    controllers at exactly the same steps as an uninterrupted one. Returns the steps done.
+def _advance_ballast(scene: Scene, n: int, t_end: float):
+    return advance_ballast(
+        scene.bodies, scene.spheres, scene.pairs, scene.walls, scene.mats, scene.params,
+        scene.clock, scene.step, n, t_end, use_parallel(scene),
+    )  # fmt: skip
+
+
+def run(scene: Scene, duration: float | None = None, steps: int | None = None, chunk: int = 2000, on_chunk=None,
+        advance=_advance_ballast, rebuild_fn=None, needs_rebuild=None):  # fmt: skip
+    """Advance by ``duration`` [s] or ``steps``; ``on_chunk(scene)`` runs every ``chunk``
+    steps and at the end, and may return True to stop early (rare decisions: reverse a
+    plate, stop when settled). Chunks end at multiples of ``chunk`` in the absolute step
+    count (and at rebuilds, which depend only on the state, without calling ``on_chunk``),
+    so a run resumed from a checkpoint sees its controllers at exactly the same steps as an
+    uninterrupted one. Returns the steps done.
+
+    ``advance(scene, n, t_end) -> (status, n_done, worst)`` and ``rebuild_fn(scene)`` let a
+    scene with more subsystems (the sleeper) reuse this loop.
     """
-    if scene.rebuilds[0] == 0:
-        rebuild(scene)
+    rebuild_fn = rebuild if rebuild_fn is None else rebuild_fn
+    if scene.rebuilds[0] == 0 or (needs_rebuild is not None and needs_rebuild()):
+        rebuild_fn(scene)
     t_end = scene.time + duration if duration is not None else np.inf
     left = steps if steps is not None else np.iinfo(np.int64).max
     done = 0
     while left > 0 and scene.time < t_end - 0.5 * scene.params[P_DT]:
-        status, n, worst = advance_ballast(
-            scene.bodies, scene.spheres, scene.pairs, scene.walls, scene.mats, scene.params,
-            scene.clock, scene.step, min(chunk - int(scene.step[0]) % chunk, left), t_end, use_parallel(scene),
-        )  # fmt: skip
+        status, n, worst = advance(scene, min(chunk - int(scene.step[0]) % chunk, left), t_end)
         done += n
         left -= n
         if status == REBUILD:
-            rebuild(scene)
+            rebuild_fn(scene)
         elif status != 0:
             raise InstabilityError(_instability_message(scene, status, worst))
-        if on_chunk is not None and on_chunk(scene):
+        finished = left <= 0 or scene.time >= t_end - 0.5 * scene.params[P_DT]
+        regular = int(scene.step[0]) % chunk == 0
+        if on_chunk is not None and (regular or finished) and on_chunk(scene):
             break
     return done
 

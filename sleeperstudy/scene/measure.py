@@ -38,7 +38,7 @@ def bottom_profile(scene, model):
 
 def applied_loads(scene, model) -> tuple[float, float]:
     f = load_signal(scene.time, model.loads.signal)
-    fac = model.loads.factors
+    fac = model.loads.factor
     left = f * fac[0]
     right = f * fac[1] if fac.size > 1 else f
     return float(left), float(right)

@@ -29,10 +29,10 @@ from ..dem.pfm_contacts import (
     find_candidates,
 )
 from ..dem.pfm_links import Links, Loads, make_links, no_loads
-from ..dem.state import P_DT, P_SKIN, REBUILD, Bodies
+from ..dem.state import NONFINITE, P_DT, P_SKIN, SPEED, Bodies
 from .assemble import make_bodies, make_spheres
 from .calibrate import CantileverResult, _profile, cantilever_mesh, network_stiffness
-from .engine import InstabilityError, Scene, _instability_message, make_params, rebuild
+from .engine import InstabilityError, Scene, make_params, rebuild, run
 from .sleeper import SleeperMesh, node_masses, railhead_nodes, station_nodes
 
 BLOCK_Y = 2  # bodies.blocked bit of the y translation
@@ -307,40 +307,22 @@ def rebuild_coupled(scene: Scene, model: SleeperModel) -> None:
 
 
 def run_coupled(scene: Scene, model: SleeperModel, duration=None, steps=None, chunk: int = 2000, on_chunk=None) -> int:
-    """Advance ballast + sleeper by ``duration`` [s] or ``steps`` (engine.run's contract).
+    """Advance ballast + sleeper by ``duration`` [s] or ``steps``: engine.run's loop (chunk
+    boundaries at absolute step multiples, so resumes are bit-identical) with the coupled
+    step and rebuild. ``on_chunk(scene, model)`` runs between chunks and may return True
+    to stop."""
 
-    ``on_chunk(scene, model)`` runs between chunks and may return True to stop.
-    """
-    if scene.rebuilds[0] == 0 or model.contacts.skin[0] == 0.0:
-        rebuild_coupled(scene, model)  # first run, after add_sleeper or after a restore
-    t_end = scene.time + duration if duration is not None else np.inf
-    left = steps if steps is not None else np.iinfo(np.int64).max
-    done = 0
-    while left > 0 and scene.time < t_end - 0.5 * scene.params[P_DT]:
-        status, n, worst, _ = advance_coupled(
-            scene.bodies,
-            scene.spheres,
-            scene.pairs,
-            scene.walls,
-            scene.mats,
-            scene.params,
-            model.links,
-            model.loads,
-            model.contacts,
-            scene.clock,
-            scene.step,
-            min(chunk, left),
-            t_end,
-        )
-        done += n
-        left -= n
-        if status == REBUILD:
-            rebuild_coupled(scene, model)
-        elif status != 0:
-            raise InstabilityError(_instability_message(scene, status, worst))
-        if on_chunk is not None and status != REBUILD and on_chunk(scene, model):
-            break
-    return done
+    def advance(sc, n, t_end):
+        status, done, worst, _ = advance_coupled(
+            sc.bodies, sc.spheres, sc.pairs, sc.walls, sc.mats, sc.params, model.links, model.loads,
+            model.contacts, sc.clock, sc.step, n, t_end,
+        )  # fmt: skip
+        return status, done, worst
+
+    hook = None if on_chunk is None else (lambda sc: on_chunk(sc, model))
+    return run(scene, duration=duration, steps=steps, chunk=chunk, on_chunk=hook, advance=advance,
+               rebuild_fn=lambda sc: rebuild_coupled(sc, model),
+               needs_rebuild=lambda: model.contacts.skin[0] == 0.0)  # fmt: skip
 
 
 # --------------------------------------------------------------------------- sleeper alone
@@ -411,7 +393,12 @@ def run_sleeper_only(so: SleeperOnly, duration=None, steps=None, chunk=5000, on_
         done += n
         left -= n
         if status != 0:
-            raise InstabilityError(f"sleeper-only run unstable at t = {so.clock[0]:.6g} s (status {status})")
+            what = {NONFINITE: "non-finite position or velocity", SPEED: "a node moves faster than v_limit"}
+            raise InstabilityError(
+                f"unstable sleeper run at step {int(so.step[0])}, t = {so.clock[0]:.6g} s, "
+                f"dt = {so.params[P_DT]:.3g} s: {what.get(status, f'status {status}')}; "
+                "lower the time-step safety factor or the load"
+            )
         if on_chunk is not None and on_chunk(so):
             break
     return done

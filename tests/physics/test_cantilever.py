@@ -121,6 +121,7 @@ def test_first_bending_frequency():
     dcross = ts[down] - zs[down] * (ts[down + 1] - ts[down]) / (zs[down + 1] - zs[down])
     half_periods = np.diff(np.sort(np.concatenate([cross, dcross])))
     f_dyn = 1.0 / (2.0 * half_periods.mean())
+    print(f"f_eig {f_eig:.5f} Hz, f_EB {f_eb:.5f} Hz, f_dyn {f_dyn:.5f} Hz")
     assert f_dyn == pytest.approx(f_eig, rel=0.01)
 
 

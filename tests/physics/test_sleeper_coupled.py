@@ -97,6 +97,7 @@ def test_thread_count_does_not_change_results():
         run_coupled(scene, model, steps=400, chunk=200)
         states.append((scene.bodies.pos.copy(), scene.bodies.vel.copy(), model.contacts.cforce.copy()))
         assert model.contact_count > 0
+        assert model.contacts.n_cand[0] > 16 * 16  # above SERIAL_BLOCKS: the parallel contact path runs
     numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
     if numba.config.NUMBA_NUM_THREADS < 2:
         pytest.skip("one numba thread only")

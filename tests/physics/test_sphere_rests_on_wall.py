@@ -4,8 +4,8 @@ equals m g (Newton's first law); with local damping the bounce decays to rest.""
 import math
 
 import pytest
-
 from scenes import floor, spheres_scene
+
 from sleeperstudy.scene import engine
 
 R = 0.02

@@ -12,8 +12,8 @@ import math
 
 import numpy as np
 import pytest
-
 from scenes import spheres_scene
+
 from sleeperstudy.dem.contact_law import damping_ratio_from_restitution
 from sleeperstudy.scene import engine
 

@@ -2,11 +2,11 @@
 
 import numpy as np
 import pytest
-
 from scenes import spheres_scene
+
 from sleeperstudy.dem import neighbours
 from sleeperstudy.dem.contact_law import linear_stiffness
-from sleeperstudy.dem.integrate import integrate_bodies_serial, integrate_bodies
+from sleeperstudy.dem.integrate import integrate_bodies, integrate_bodies_serial
 from sleeperstudy.dem.pair_forces import pair_forces, pair_forces_serial
 from sleeperstudy.dem.sphere_forces import sphere_forces, sphere_forces_serial
 from sleeperstudy.dem.state import P_DT
@@ -162,8 +162,7 @@ def test_translation_step_matches_numpy_twin_with_local_damping(kernel):
 def test_free_asymmetric_top_follows_euler_equations():
     """Torque-free rigid body: the splitting integrator against RK4 of Euler's equations
     I w' = (I w) x w with quaternion kinematics q' = q (0, w)/2 (body-frame w), dt/50."""
-    from sleeperstudy.scene.assemble import make_bodies, make_spheres
-    from sleeperstudy.scene.assemble import make_walls
+    from sleeperstudy.scene.assemble import make_bodies, make_spheres, make_walls
 
     I = np.array([1.0, 2.0, 3.0]) * 1e-4
     w0 = np.array([3.0, 0.1, 2.0])  # near the unstable middle axis: a demanding case

@@ -1,0 +1,92 @@
+"""Bed preparation (issue 3) on a tiny box: determinism, accounting, resume, statistics."""
+
+import json
+
+import numpy as np
+import pytest
+from phase_configs import tiny_config
+
+from sleeperstudy.io.checkpoint import load_checkpoint
+from sleeperstudy.scene.bed import clump_count, prepare_bed, template_for
+from sleeperstudy.scene.bed_stats import porosity
+
+
+@pytest.fixture(scope="module")
+def beds(tmp_path_factory):
+    root = tmp_path_factory.mktemp("beds")
+    out = {}
+    for name, seed in (("a", 1), ("b", 1), ("c", 2)):
+        out[name] = (prepare_bed(tiny_config(seed), root / name), root / name)
+    return out
+
+
+def _state(run_dir):
+    scene, _ = load_checkpoint(run_dir / "checkpoint.h5")
+    return scene
+
+
+def test_same_seed_gives_identical_bed_different_seed_differs(beds):
+    a, b, c = (_state(beds[k][1]) for k in "abc")
+    np.testing.assert_array_equal(a.bodies.pos, b.bodies.pos)
+    np.testing.assert_array_equal(a.bodies.quat, b.bodies.quat)
+    assert beds["a"][0]["porosity"] == beds["b"][0]["porosity"]
+    assert a.bodies.pos.shape != c.bodies.pos.shape or not np.array_equal(a.bodies.pos, c.bodies.pos)
+
+
+def test_mass_and_clump_count_are_accounted_through_trimming(beds):
+    s, run_dir = beds["a"]
+    cfg = tiny_config(1)
+    assert s["clumps_rained"] == clump_count(cfg)
+    assert s["removed_by_trimming"] > 0
+    assert s["clumps"] == s["clumps_rained"] - s["removed_by_trimming"]
+    assert s["mass"] == pytest.approx(s["clumps"] * template_for(cfg).mass, rel=1e-12)
+    scene = _state(run_dir)
+    assert scene.bodies.mass.size == s["clumps"]
+    assert scene.spheres.radius.size == 3 * s["clumps"]
+
+
+def test_bed_is_compacted_below_the_trim_height_and_at_rest(beds):
+    s, run_dir = beds["a"]
+    scene = _state(run_dir)
+    assert scene.bodies.pos[:, 2].max() <= 0.15 + 1e-9  # trimmed at the centres, then compacted
+    assert 0.3 < s["porosity"] < 0.6
+    ke = np.sum(0.5 * scene.bodies.mass * (scene.bodies.vel**2).sum(axis=1))
+    assert ke / s["clumps"] < 1e-3  # J per clump, the small preset's settling scale
+    assert s["coordination"] > 2.0
+    saved = json.loads((run_dir / "bed_summary.json").read_text())
+    assert saved["clumps"] == s["clumps"]
+
+
+def test_resume_after_interruption_equals_uninterrupted_run(beds, tmp_path):
+    ref = _state(beds["a"][1])
+    calls = {"n": 0}
+
+    def interrupt(phase, t, t_end, steps, wall):
+        calls["n"] += 1
+        if calls["n"] == 40:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        prepare_bed(tiny_config(1), tmp_path, progress=interrupt, checkpoint_every=0.0)
+    assert (tmp_path / "resume.h5").exists()
+    s = prepare_bed(tiny_config(1), tmp_path)
+    assert s["resumed"]
+    got = _state(tmp_path)
+    for f in ("pos", "vel", "quat", "angmom"):
+        np.testing.assert_array_equal(getattr(got.bodies, f), getattr(ref.bodies, f), err_msg=f)
+    assert got.time == ref.time
+
+
+def test_porosity_of_a_simple_cubic_packing_is_1_minus_pi_over_6():
+    """Spheres of radius r on a cubic lattice of pitch 2r: solid fraction pi/6 exactly,
+    also in a sampling box that cuts through spheres (cut at lattice mid-planes)."""
+    r = 0.01
+    n = 10
+    g = (np.arange(n) + 0.5) * 2 * r
+    pos = np.stack(np.meshgrid(g, g, g, indexing="ij"), -1).reshape(-1, 3)
+    rad = np.full(len(pos), r)
+    L = n * 2 * r
+    assert porosity(pos, rad, (0, 0, 0), (L, L, L), r / 12) == pytest.approx(1 - np.pi / 6, abs=1e-12)
+    # a box through sphere centres: each cut sphere contributes the same fraction
+    cut = porosity(pos, rad, (g[1], g[1], g[1]), (g[-2], g[-2], g[-2]), r / 20)
+    assert cut == pytest.approx(1 - np.pi / 6, abs=3e-3)
