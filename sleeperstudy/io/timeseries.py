@@ -58,6 +58,19 @@ def truncate_after(path: Path, group: str, time_name: str, t: float) -> None:
                 g[name].resize(keep, axis=0)
 
 
+def truncate_rows(path: Path, group: str, n: int) -> None:
+    """Keep the first ``n`` rows of every dataset in ``/group``."""
+    path = Path(path)
+    if not path.exists():
+        return
+    with h5py.File(path, "a") as f:
+        if group not in f:
+            return
+        for name in f[group]:
+            if f[group][name].shape[0] > n:
+                f[group][name].resize(n, axis=0)
+
+
 def write_static(path: Path, arrays: dict[str, np.ndarray]) -> None:
     with _open_result(path) as f:
         g = f.require_group(S.STATIC)

@@ -13,7 +13,7 @@ from ..config.models import RunConfig
 from ..dem._jit import set_threads
 from ..io import schema as S
 from ..io.checkpoint import save_checkpoint
-from ..io.timeseries import append_rows, truncate_after, write_static, write_summary
+from ..io.timeseries import append_rows, truncate_rows, write_static, write_summary
 from .measure import sleeper_kinetic, sleeper_sample
 from .placement import CYCLIC, attach, load_upstream
 from .protocol import Job
@@ -33,7 +33,9 @@ def cyclic_load(cfg: RunConfig, run_dir: Path, placed_dir: Path, progress=None, 
     if job.try_resume():
         attach(job, model_from_extra(job.extra))
         job.extra = {k: v for k, v in job.extra.items() if not k.startswith("sleeper_")}
-        truncate_after(result, S.SAMPLES, "sample_time", job.scene.time)
+        # the samples the checkpoint has accounted for (a sample taken after it is redone)
+        done = job.ctl.get("k", 0) if job.stage == 1 else (0 if job.stage == 0 else 2 * ld.cycles + 1)
+        truncate_rows(result, S.SAMPLES, done)
     elif result.exists():
         result.unlink()
     t0_wall = time.time()

@@ -1,0 +1,99 @@
+"""Placement and cyclic loading (issue 5) on the tiny box: sampling instants, force
+balance, reuse of the placed state, resume during cyclic loading."""
+
+import json
+
+import numpy as np
+import pytest
+
+from phase_configs import tiny_config
+from sleeperstudy.cli.phase_cmds import run_phase
+from sleeperstudy.io.checkpoint import load_checkpoint
+from sleeperstudy.io.results import read_results
+from sleeperstudy.scene.loading import cyclic_load
+from sleeperstudy.study.graph import run_id
+
+
+@pytest.fixture(scope="module")
+def store(tmp_path_factory):
+    root = tmp_path_factory.mktemp("store")
+    runs = {}
+    for fmax in (6e3, 8e3):
+        cfg = tiny_config(1, fmax=fmax)
+        summary, key = run_phase("load", cfg, root, quiet=True)
+        runs[fmax] = (cfg, summary, root / key)
+    return root, runs
+
+
+def test_placed_state_is_reused_across_fmax(store):
+    root, runs = store
+    (cfg6, _, _), (cfg8, _, _) = runs[6e3], runs[8e3]
+    assert run_id(cfg6, "placement") == run_id(cfg8, "placement")
+    assert run_id(cfg6, "load") != run_id(cfg8, "load")
+    placements = sorted(p.name for p in root.glob("placement-*"))
+    beds = sorted(p.name for p in root.glob("bed-*"))
+    assert len(placements) == 1 and len(beds) == 1
+    status = json.loads((root / placements[0] / "status.json").read_text())
+    assert status["attempts"] == 1  # run once, not recomputed for the second F_max
+
+
+def test_extremes_are_sampled_at_k_over_f_and_k_plus_half_over_f(store):
+    _, runs = store
+    cfg, _, run_dir = runs[8e3]
+    r = read_results(run_dir)
+    f = cfg.loading.frequency
+    n = 2 * cfg.loading.cycles + 1
+    assert r["sample_time"].shape == (n,)
+    expected = np.arange(n) * 0.5 / f
+    dt = 1e-4  # far above the time step: instants are met to within half a step
+    np.testing.assert_allclose(r["sample_time"], expected, atol=dt)
+    np.testing.assert_array_equal(r["sample_is_max"], np.arange(n) % 2)
+    # the recorded load signal is F_min at minima and F_max at maxima
+    applied = r["force_applied"] - r["force_applied"][0] + 2 * cfg.loading.fmin
+    np.testing.assert_allclose(applied[1::2], 2 * cfg.loading.fmax, rtol=1e-6)
+    np.testing.assert_allclose(applied[0::2], 2 * cfg.loading.fmin, rtol=1e-6)
+
+
+def test_force_balance_within_2_percent_at_peak_load(store):
+    _, runs = store
+    for cfg, summary, run_dir in runs.values():
+        r = read_results(run_dir)
+        peak = r["sample_is_max"] == 1
+        off = (r["force_contacts"][peak] - r["force_applied"][peak]) / r["force_applied"][peak]
+        assert np.all(np.abs(off) < 0.02), off
+        assert r["sample_contacts"][peak].min() > 0
+        assert r["deflection_z"].shape == (len(r["sample_time"]), cfg.sleeper.stations)
+        assert r["pressure"].shape[1] == cfg.loading.pressure_bins
+        # the pressure integrates to the vertical contact force
+        area = cfg.sleeper.length / cfg.loading.pressure_bins * cfg.sleeper.width
+        np.testing.assert_allclose(r["pressure"].sum(axis=1) * area, r["force_contacts"], rtol=1e-9)
+
+
+def test_higher_peak_load_settles_more_and_touches_more(store):
+    _, runs = store
+    s6, s8 = runs[6e3][1], runs[8e3][1]
+    assert s8["contacts_at_max"] >= s6["contacts_at_max"]
+    assert s8["settlement_left"] + s8["settlement_right"] > s6["settlement_left"] + s6["settlement_right"]
+
+
+def test_resume_during_cyclic_loading_equals_uninterrupted_run(store, tmp_path):
+    root, runs = store
+    cfg, _, ref_dir = runs[8e3]
+    placed = root / f"placement-{run_id(cfg, 'placement')}"
+    calls = {"n": 0}
+
+    def interrupt(phase, t, t_end, steps, wall):
+        calls["n"] += 1
+        if phase == "cyclic" and calls["n"] > 15:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        cyclic_load(cfg, tmp_path, placed, progress=interrupt, checkpoint_every=0.0)
+    cyclic_load(cfg, tmp_path, placed)
+    ref, _ = load_checkpoint(ref_dir / "checkpoint.h5")
+    got, _ = load_checkpoint(tmp_path / "checkpoint.h5")
+    for f in ("pos", "vel", "quat", "angmom"):
+        np.testing.assert_array_equal(getattr(got.bodies, f), getattr(ref.bodies, f), err_msg=f)
+    a, b = read_results(ref_dir), read_results(tmp_path)
+    for k in ("sample_time", "deflection_z", "pressure", "settlement_left", "force_contacts"):
+        np.testing.assert_array_equal(a[k], b[k], err_msg=k)
