@@ -12,7 +12,9 @@ def tiny_config(seed: int = 1, **loading) -> RunConfig:
     d["seed"] = seed
     d["box"].update(length=1.0, width=0.3, wall_height=0.6)
     d["rainfall"].update(height=0.4, target_height=0.15, settle_max_time=0.8, vib_burst_time=0.05, vib_relax=0.05)
-    d["compaction"].update(trim_height=0.15, cycles=1, plate_speed=0.3, relax_material=0.02, relax_before_trim=0.02, relax_final=0.02)
+    d["compaction"].update(
+        trim_height=0.15, cycles=1, plate_speed=0.3, relax_material=0.02, relax_before_trim=0.02, relax_final=0.1
+    )
     d["sleeper"].update(length=0.8, width=0.2, height=0.1, stations=9)
     d["placement"].update(railhead_offset=0.15, drop_time=0.08, ramp_time=0.05, hold_time=0.05)
     d["loading"].update(cycles=2, frequency=6.0, fmax=8e3, fmin=1e3)

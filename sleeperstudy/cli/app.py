@@ -58,7 +58,9 @@ def bench(
         from ..scene.bench import run_bench
 
         counts = [int(t) for t in threads.split(",") if t.strip()]
-        res = run_bench(clumps=clumps, steps=steps, thread_counts=counts, bed=bed, cache=cache, compile_time=not skip_compile)
+        res = run_bench(
+            clumps=clumps, steps=steps, thread_counts=counts, bed=bed, cache=cache, compile_time=not skip_compile
+        )
         lines = [f"bench: {res['spheres']} spheres, {res['contacts']} contacts, dt {res['dt']:.3g} s"]
         for r in res["runs"]:
             lines.append(

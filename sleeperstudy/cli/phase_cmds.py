@@ -166,9 +166,11 @@ def load_command(
                 f"load {key} (seed {seed}, F_max {fmax:g} kN, {s['cycles']} cycles, {preset})",
                 f"  settlement after {s['cycles']} cycles: left {fmt(s['settlement_left'], 1e3, '.2f')} mm, "
                 f"right {fmt(s['settlement_right'], 1e3, '.2f')} mm",
-                f"  sleeper-ballast contacts: {fmt(s['contacts_at_min'])} at F_min, {fmt(s['contacts_at_max'])} at F_max",
+                f"  sleeper-ballast contacts: {fmt(s['contacts_at_min'])} at F_min, "
+                f"{fmt(s['contacts_at_max'])} at F_max",
                 f"  force balance at F_max: {fmt(s['force_balance_offset_at_max'], 100, '+.2f')} % "
-                f"({fmt(s['force_contacts_at_last_max'], 1e-3, '.2f')} vs {fmt(s['force_applied_at_last_max'], 1e-3, '.2f')} kN)",
+                f"({fmt(s['force_contacts_at_last_max'], 1e-3, '.2f')} vs "
+                f"{fmt(s['force_applied_at_last_max'], 1e-3, '.2f')} kN)",
                 f"  wall time: {s['wall_time']:.0f} s",
             ]
         )

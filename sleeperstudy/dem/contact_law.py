@@ -72,8 +72,11 @@ def shear_and_normal(fs0, fs1, fs2, n0, n1, n2, dv0, dv1, dv2, spin_n, overlap, 
             fs2 *= s
         a = spin_n * dt
         if a != 0.0:
-            c = math.cos(a)
-            sn = math.sin(a)
+            # rotation by a' = 2 atan(a/2) ~ a (1 - a^2/12) in rational form: exactly
+            # orthogonal, no trigonometric calls (a ~ 1e-5 rad per step)
+            hh = 0.25 * a * a
+            c = (1.0 - hh) / (1.0 + hh)
+            sn = a / (1.0 + hh)
             # fs is perpendicular to n: R fs = fs cos a + (n x fs) sin a
             x0 = n1 * fs2 - n2 * fs1
             x1 = n2 * fs0 - n0 * fs2

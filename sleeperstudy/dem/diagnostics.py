@@ -67,4 +67,3 @@ def wall_energy_and_count(spheres, walls, mats):
             energy += 0.5 * fn * fn / kn + (0.5 * hs2 / ks if ks > 0.0 else 0.0)
             count += 1
     return energy, count
-

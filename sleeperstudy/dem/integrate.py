@@ -154,7 +154,7 @@ def _integrate_block(lo, hi, bodies, spheres, dt, lam, g0, g1, g2):
     return disp2_max, speed_max, bad
 
 
-BLOCK = 64
+BLOCK = 256
 
 
 def _integrate_bodies(bodies, spheres, params):

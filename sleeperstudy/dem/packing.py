@@ -15,7 +15,20 @@ from .quaternion import rotate
 
 @jit
 def place_candidates(
-    centres, quats, offsets, radii, lo, hi, n_wanted, placed_pos, placed_rad, n_placed, cell_size, dims, cell_fill, cell_items
+    centres,
+    quats,
+    offsets,
+    radii,
+    lo,
+    hi,
+    n_wanted,
+    placed_pos,
+    placed_rad,
+    n_placed,
+    cell_size,
+    dims,
+    cell_fill,
+    cell_items,
 ):
     """Accept candidates in order until ``n_wanted`` clumps are placed.
 

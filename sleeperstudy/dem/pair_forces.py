@@ -11,7 +11,7 @@ from ._jit import dual, jit, prange
 from .contact_law import linear_stiffness, shear_and_normal, viscous_coefficient
 from .state import M_E, M_MU, M_NU, P_DT, P_XI
 
-BLOCK = 64
+BLOCK = 256
 
 
 @jit

@@ -6,7 +6,7 @@ from ._jit import dual, jit, prange
 from .contact_law import linear_stiffness, shear_and_normal, viscous_coefficient
 from .state import M_E, M_MU, M_NU, P_DT, P_XI
 
-BLOCK = 64
+BLOCK = 256
 
 
 @jit
@@ -117,7 +117,22 @@ def _sphere_block(lo, hi, bodies, spheres, pairs, walls, mats, dt, xi):
             dv2 = bvel[b, 2] + w0 * a1 - w1 * a0 - wvel[w, 2]
             spin_n = 0.5 * (w0 * n0 + w1 * n1 + w2 * n2)
             g0, g1, g2, f_n, h0, h1, h2, sliding = shear_and_normal(
-                hist[s, w, 0], hist[s, w, 1], hist[s, w, 2], n0, n1, n2, dv0, dv1, dv2, spin_n, overlap, kn, ks, cn, mu, dt
+                hist[s, w, 0],
+                hist[s, w, 1],
+                hist[s, w, 2],
+                n0,
+                n1,
+                n2,
+                dv0,
+                dv1,
+                dv2,
+                spin_n,
+                overlap,
+                kn,
+                ks,
+                cn,
+                mu,
+                dt,
             )
             hist[s, w, 0] = h0
             hist[s, w, 1] = h1
@@ -157,7 +172,9 @@ def _sphere_forces(bodies, spheres, pairs, walls, mats, params):
     nblocks = (ns + BLOCK - 1) // BLOCK
     worst = 0.0
     for c in prange(nblocks):
-        worst = max(worst, _sphere_block(c * BLOCK, min(ns, (c + 1) * BLOCK), bodies, spheres, pairs, walls, mats, dt, xi))
+        worst = max(
+            worst, _sphere_block(c * BLOCK, min(ns, (c + 1) * BLOCK), bodies, spheres, pairs, walls, mats, dt, xi)
+        )
     return worst
 
 

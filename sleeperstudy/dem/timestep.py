@@ -31,7 +31,6 @@ def _owner_row(start, p):
     return lo
 
 
-
 @auto
 def body_stiffness(bodies, spheres, pairs, walls, mats, e_max, nu_max):
     """(nb, 2) translational and rotational stiffness of each body from current contacts."""

@@ -81,7 +81,9 @@ def load_checkpoint(path: Path):
         if f.attrs.get(S.KIND_ATTR) != "checkpoint" or version is None:
             raise CheckpointError(f"checkpoint: {path} is not a sleeperstudy checkpoint")
         if int(version) != S.SCHEMA_VERSION:
-            raise CheckpointError(f"checkpoint: {path} has schema version {version}; this version reads {S.SCHEMA_VERSION}")
+            raise CheckpointError(
+                f"checkpoint: {path} has schema version {version}; this version reads {S.SCHEMA_VERSION}"
+            )
         scene = Scene(
             bodies=_read_tuple(f[S.BODIES], Bodies),
             spheres=_read_tuple(f[S.SPHERES], Spheres),

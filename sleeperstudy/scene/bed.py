@@ -20,7 +20,7 @@ from . import engine
 from .assemble import box_walls, clumps_from_template, make_walls
 from .bed_stats import bed_statistics
 from .clump import thesis_template
-from .edit import remove_bodies, set_material
+from .edit import remove_bodies, set_material, spatial_sort
 from .protocol import Job, substeps
 from .rainfall import rain_clumps
 
@@ -160,7 +160,9 @@ def stages_for(cfg: RunConfig):
                     ctl["down"] = True
                 return False
 
-            job.advance(ctl, duration=1e9, chunk=step_chunk, on_chunk=control, columns=_columns(cfg), sample_every=0.005)
+            job.advance(
+                ctl, duration=1e9, chunk=step_chunk, on_chunk=control, columns=_columns(cfg), sample_every=0.005
+            )
 
         def withdraw():
             w.active[PLATE] = 0
@@ -222,6 +224,8 @@ def prepare_bed(cfg: RunConfig, run_dir: Path, progress=None, checkpoint_every: 
             result.unlink()
     t0 = time.time()
     stages = stages_for(cfg)
+    # renumber the clumps in cell order after every stage: memory order follows space
+    job.after_stage = lambda j: spatial_sort(j.scene)
     job.run_stages(stages)
     tpl = template_for(cfg)
     major = 2 * float(tpl.radii[0] + tpl.radii[1])
@@ -240,9 +244,15 @@ def prepare_bed(cfg: RunConfig, run_dir: Path, progress=None, checkpoint_every: 
         wall_time_this_call=time.time() - t0,
         resumed=resumed,
         stages=[
-            dict(name=n, wall_time=job.stage_wall.get(n, 0.0), steps=job.stage_steps.get(n, 0),
-                 simulated_time=job.stage_sim.get(n, 0.0),
-                 sphere_steps_per_s=(job.stage_steps.get(n, 0) * ns / job.stage_wall[n]) if job.stage_wall.get(n) else 0.0)
+            dict(
+                name=n,
+                wall_time=job.stage_wall.get(n, 0.0),
+                steps=job.stage_steps.get(n, 0),
+                simulated_time=job.stage_sim.get(n, 0.0),
+                sphere_steps_per_s=(job.stage_steps.get(n, 0) * ns / job.stage_wall[n])
+                if job.stage_wall.get(n)
+                else 0.0,
+            )
             for n, _ in stages
         ],  # fmt: skip
     )

@@ -18,6 +18,7 @@ from ..dem._jit import set_threads
 from ..io.checkpoint import load_checkpoint, save_checkpoint
 from . import engine
 from .demo import drop_scene
+from .edit import spatial_sort
 
 BENCH_E = 30e9
 BENCH_MU = 0.45
@@ -69,6 +70,7 @@ def run_bench(clumps=9000, steps=2000, thread_counts=(1, 2), bed=None, cache=Non
         if cache is not None:
             save_checkpoint(cache, base, json.dumps({"clumps": clumps}), "bench", "bed")
     res["bed_build_s"] = time.time() - t0
+    spatial_sort(base)
     d = engine.diagnose(base)
     ns = int(base.spheres.radius.size)
     res.update(spheres=ns, contacts=d.contacts_sphere + d.contacts_wall, dt=d.dt,

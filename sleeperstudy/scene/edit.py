@@ -26,7 +26,9 @@ def remove_bodies(scene: Scene, remove: np.ndarray) -> int:
     bodies = Bodies(**{f: (first if f == "first_sphere" else getattr(b, f)[keep_b].copy()) for f in Bodies._fields})
     spheres = Spheres(**{f: getattr(s, f)[keep_s].copy() for f in Spheres._fields})
     spheres.body[:] = new_body[spheres.body]
-    walls = Walls(**{f: (getattr(w, f)[keep_s].copy() if f in ("hist", "sphere_force") else getattr(w, f)) for f in Walls._fields})
+    walls = Walls(
+        **{f: (getattr(w, f)[keep_s].copy() if f in ("hist", "sphere_force") else getattr(w, f)) for f in Walls._fields}
+    )
     ns_old = s.radius.size
     npairs = int(p.start[-1])
     rows = np.repeat(np.arange(ns_old), np.diff(p.start))
@@ -72,3 +74,60 @@ def set_material(scene: Scene, row: int, E=None, nu=None, mu=None) -> None:
     if mu is not None:
         scene.mats[row, 2] = mu
     refresh_dt(scene)
+
+
+def spatial_sort(scene: Scene, cell: float | None = None) -> None:
+    """Renumber bodies (and their spheres, walls' histories and the pair list) in cell
+    order, so that neighbours in space are neighbours in memory: the kernels then read
+    partners from cache instead of from RAM. Contacts keep their history. Only for a
+    scene whose bodies all own spheres (before a sleeper is added)."""
+    b, s, w, p = scene.bodies, scene.spheres, scene.walls, scene.pairs
+    nb = b.mass.size
+    counts = np.diff(b.first_sphere)
+    if nb == 0 or np.any(counts == 0):
+        return
+    if cell is None:
+        cell = 4.0 * float(s.radius.max())
+    ijk = np.floor((b.pos - b.pos.min(axis=0)) / cell).astype(np.int64)
+    order = np.lexsort((ijk[:, 0], ijk[:, 1], ijk[:, 2]))  # z slowest, x fastest
+    if np.array_equal(order, np.arange(nb)):
+        return
+    sphere_order = np.concatenate([np.arange(b.first_sphere[k], b.first_sphere[k + 1]) for k in order])
+    new_of_old_s = np.empty_like(sphere_order)
+    new_of_old_s[sphere_order] = np.arange(sphere_order.size)
+    new_of_old_b = np.empty_like(order)
+    new_of_old_b[order] = np.arange(nb)
+    first = np.concatenate([[0], np.cumsum(counts[order])]).astype(np.int64)
+    bodies = Bodies(**{f: (first if f == "first_sphere" else getattr(b, f)[order].copy()) for f in Bodies._fields})
+    spheres = Spheres(**{f: getattr(s, f)[sphere_order].copy() for f in Spheres._fields})
+    spheres.body[:] = new_of_old_b[spheres.body]
+    walls = Walls(**{f: (getattr(w, f)[sphere_order].copy() if f in ("hist", "sphere_force") else getattr(w, f))
+                     for f in Walls._fields})  # fmt: skip
+    ns = s.radius.size
+    npairs = int(p.start[-1])
+    rows = new_of_old_s[np.repeat(np.arange(ns), np.diff(p.start))]
+    cols = new_of_old_s[p.j[:npairs]]
+    flip = rows > cols
+    i = np.where(flip, cols, rows)
+    j = np.where(flip, rows, cols)
+    sign = np.where(flip, -1.0, 1.0)[:, None]  # fs and force are stored for the row sphere
+    key = np.lexsort((j, i))
+    cap = p.j.shape[0]
+    pairs = Pairs(
+        start=np.zeros(ns + 1, np.int64), j=np.zeros(cap, np.int64), fs=np.zeros((cap, 3)),
+        force=np.zeros((cap, 3)), point=np.zeros((cap, 3)), overlap=np.zeros(cap),
+        tstart=np.zeros(ns + 1, np.int64), tpair=np.zeros(cap, np.int64),
+    )  # fmt: skip
+    np.cumsum(np.bincount(i, minlength=ns), out=pairs.start[1:])
+    pairs.j[:npairs] = j[key]
+    pairs.fs[:npairs] = (p.fs[:npairs] * sign)[key]
+    pairs.force[:npairs] = (p.force[:npairs] * sign)[key]
+    pairs.point[:npairs] = p.point[:npairs][key]
+    pairs.overlap[:npairs] = p.overlap[:npairs][key]
+    from ..dem.neighbours import build_transpose
+
+    build_transpose(pairs.start, pairs.j, pairs.tstart, pairs.tpair)
+    scene.bodies, scene.spheres, scene.walls, scene.pairs = bodies, spheres, walls, pairs
+    from .engine import rebuild
+
+    rebuild(scene)

@@ -114,7 +114,13 @@ def refresh_dt(scene: Scene) -> None:
     """dt = safety sqrt(2) min sqrt(m/K) over bodies (dem.timestep), unless dt is fixed."""
     mats = scene.mats
     K = timestep.body_stiffness(
-        scene.bodies, scene.spheres, scene.pairs, scene.walls, mats, float(mats[:, M_E].max()), float(mats[:, M_NU].max())
+        scene.bodies,
+        scene.spheres,
+        scene.pairs,
+        scene.walls,
+        mats,
+        float(mats[:, M_E].max()),
+        float(mats[:, M_NU].max()),
     )
     t_crit, limiting = timestep.critical_step(scene.bodies.mass, scene.bodies.inertia, K)
     scene.dt_info[2] = math.sqrt(2.0) * t_crit
@@ -122,9 +128,7 @@ def refresh_dt(scene: Scene) -> None:
     fixed = scene.dt_info[1]
     scene.params[P_DT] = fixed if fixed > 0.0 else scene.dt_info[0] * scene.dt_info[2]
     if not math.isfinite(scene.params[P_DT]) or scene.params[P_DT] <= 0.0:
-        raise InstabilityError(
-            f"time step: no finite stable step (critical {scene.dt_info[2]:.3g} s); give a fixed dt"
-        )
+        raise InstabilityError(f"time step: no finite stable step (critical {scene.dt_info[2]:.3g} s); give a fixed dt")
 
 
 def _instability_message(scene: Scene, status: int, worst: float) -> str:

@@ -21,7 +21,9 @@ from .sleeper_engine import set_signal
 from .sleeper_state import model_from_extra, model_to_extra
 
 
-def cyclic_load(cfg: RunConfig, run_dir: Path, placed_dir: Path, progress=None, checkpoint_every: float = 300.0) -> dict:
+def cyclic_load(
+    cfg: RunConfig, run_dir: Path, placed_dir: Path, progress=None, checkpoint_every: float = 300.0
+) -> dict:
     """F(t) = F_min + F_a (1 - cos 2 pi f (t - t0)) on both railheads for ``loading.cycles``
     cycles; samples at every minimum t0 + k/f and maximum t0 + (k + 1/2)/f."""
     set_threads(cfg.numerics.threads)

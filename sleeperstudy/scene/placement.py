@@ -16,6 +16,7 @@ from ..dem.pfm_links import load_signal  # noqa: F401  (documents the signal rec
 from ..io import schema as S
 from ..io.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from ..io.timeseries import write_summary
+from .edit import spatial_sort
 from .protocol import Job, substeps
 from .sleeper import prism_mesh
 from .sleeper_engine import add_sleeper, railhead_loads, run_coupled, set_signal
@@ -46,7 +47,9 @@ def place_over_bed(scene, cfg: RunConfig):
     the highest sphere top under its footprint."""
     s = cfg.sleeper
     sp = scene.spheres
-    under = (np.abs(sp.pos[:, 0]) < 0.5 * s.length + s.node_radius) & (np.abs(sp.pos[:, 1]) < 0.5 * s.width + s.node_radius)
+    under = (np.abs(sp.pos[:, 0]) < 0.5 * s.length + s.node_radius) & (
+        np.abs(sp.pos[:, 1]) < 0.5 * s.width + s.node_radius
+    )
     top = float((sp.pos[under, 2] + sp.radius[under]).max()) if under.any() else 0.0
     # prism_mesh is centred on the origin: its bottom node centres are at -height/2
     z_centre = top + cfg.placement.gap + s.node_radius + 0.5 * s.height
@@ -90,6 +93,7 @@ def place_sleeper(cfg: RunConfig, run_dir: Path, bed_dir: Path, progress=None, c
 
     def insert(job: Job, ctl):
         scene, _ = load_upstream(bed_dir, "placement")
+        spatial_sort(scene)  # before the nodes are appended (they own no spheres)
         offset, top = place_over_bed(scene, cfg)
         model = add_sleeper(
             scene, sleeper_mesh(cfg), rho=s.internal.rho, E=s.internal.E, nu=s.internal.nu,
@@ -136,8 +140,15 @@ def place_sleeper(cfg: RunConfig, run_dir: Path, bed_dir: Path, progress=None, c
         simulated_time=job.scene.time,
         wall_time=sum(job.stage_wall.values()),
         wall_time_this_call=time.time() - t0,
-        stages=[dict(name=n, wall_time=job.stage_wall.get(n, 0.0), steps=job.stage_steps.get(n, 0),
-                     simulated_time=job.stage_sim.get(n, 0.0)) for n, _ in stages],  # fmt: skip
+        stages=[
+            dict(
+                name=n,
+                wall_time=job.stage_wall.get(n, 0.0),
+                steps=job.stage_steps.get(n, 0),
+                simulated_time=job.stage_sim.get(n, 0.0),
+            )
+            for n, _ in stages
+        ],  # fmt: skip
     )
     save_checkpoint(run_dir / S.CHECKPOINT_FILE, job.scene, config_json, "placement", "done",
                     extra=job.extra | model_to_extra(model))  # fmt: skip

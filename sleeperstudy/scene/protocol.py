@@ -39,6 +39,7 @@ class Job:
         self.extra: dict = {}  # {group: {name: array}} saved with every checkpoint
         self.extra_fn = None  # callable -> more extra groups (e.g. the sleeper model), at save time
         self.runner = None  # runner(scene, duration, chunk, on_chunk); default engine.run
+        self.after_stage = None  # callable(job) run after each stage, before its checkpoint
         self.stage_wall: dict[str, float] = {}
         self.stage_steps: dict[str, int] = {}
         self.stage_sim: dict[str, float] = {}
@@ -105,7 +106,9 @@ class Job:
                 self.record(**(columns(s) if columns else {}))
                 ctl["next_sample"] = s.time + sample_every
             if self.progress is not None:
-                self.progress(self.stage_name, s.time - ctl["t_start"], t_span, int(s.step[0]) - steps0, time.time() - wall0)
+                self.progress(
+                    self.stage_name, s.time - ctl["t_start"], t_span, int(s.step[0]) - steps0, time.time() - wall0
+                )
             stop = bool(on_chunk(s, ctl)) if on_chunk is not None else False
             if until is not None and until(s):
                 stop = True
@@ -135,6 +138,8 @@ class Job:
             ctl = self.ctl if self.ctl.get("_stage") == k else {"_stage": k}
             self.ctl = ctl
             fn(self, ctl)
+            if self.after_stage is not None and self.scene is not None:
+                self.after_stage(self)
             self.stage = k + 1
             self.ctl = {}
             if self.scene is not None:

@@ -47,12 +47,16 @@ def test_thesis_clump_centre_and_principal_inertia_match_voxel_quadrature():
     m_k = 2660.0 * 4 / 3 * np.pi * radii**3
     np.testing.assert_allclose((m_k[:, None] * tpl.offsets).sum(axis=0), 0.0, atol=1e-12)
     d = tpl.offsets
-    tensor = sum(0.4 * m * r * r * np.eye(3) + m * (dk @ dk * np.eye(3) - np.outer(dk, dk)) for m, r, dk in zip(m_k, radii, d))
+    tensor = sum(
+        0.4 * m * r * r * np.eye(3) + m * (dk @ dk * np.eye(3) - np.outer(dk, dk)) for m, r, dk in zip(m_k, radii, d)
+    )
     np.testing.assert_allclose(tensor, np.diag(tpl.inertia), atol=1e-12)
 
 
 def test_major_axis_is_72_mm():
     tpl = thesis_template()
     pts = tpl.offsets
-    span = max(np.linalg.norm(pts[i] - pts[j]) + tpl.radii[i] + tpl.radii[j] for i in range(3) for j in range(3) if i != j)
+    span = max(
+        np.linalg.norm(pts[i] - pts[j]) + tpl.radii[i] + tpl.radii[j] for i in range(3) for j in range(3) if i != j
+    )
     assert span == pytest.approx(0.072, abs=1e-9)

@@ -27,7 +27,9 @@ def incline_scene(theta, damping):
     # lift so that each sphere just touches: distance of member centres to the plane = r_k
     bodies, spheres = clumps_from_template(tpl, np.zeros((1, 3)), q[None, :], mat=0)
     mats = np.array([[1e8, 0.3, MU, 2660.0], [2e11, 0.28, MU, 7834.0]])
-    walls = make_walls([dict(point=(0, 0, 0), normal=n, u=(math.cos(theta), 0, math.sin(theta)), half=(5, 5), mat=1)], 3)
+    walls = make_walls(
+        [dict(point=(0, 0, 0), normal=n, u=(math.cos(theta), 0, math.sin(theta)), half=(5, 5), mat=1)], 3
+    )
     params = engine.make_params(damping=0.3, xi=0.9, skin=0.002)
     scene = engine.new_scene(bodies, spheres, walls, mats, params, safety=0.5)
     # put each member sphere onto the plane: shift the body so the lowest touches it

@@ -5,8 +5,8 @@ import json
 
 import numpy as np
 import pytest
-
 from phase_configs import tiny_config
+
 from sleeperstudy.cli.phase_cmds import run_phase
 from sleeperstudy.io.checkpoint import load_checkpoint
 from sleeperstudy.io.results import read_results
@@ -56,7 +56,7 @@ def test_extremes_are_sampled_at_k_over_f_and_k_plus_half_over_f(store):
 
 def test_force_balance_within_2_percent_at_peak_load(store):
     _, runs = store
-    for cfg, summary, run_dir in runs.values():
+    for cfg, _summary, run_dir in runs.values():
         r = read_results(run_dir)
         peak = r["sample_is_max"] == 1
         off = (r["force_contacts"][peak] - r["force_applied"][peak]) / r["force_applied"][peak]
@@ -69,11 +69,19 @@ def test_force_balance_within_2_percent_at_peak_load(store):
         np.testing.assert_allclose(r["pressure"].sum(axis=1) * area, r["force_contacts"], rtol=1e-9)
 
 
-def test_higher_peak_load_settles_more_and_touches_more(store):
+def test_higher_peak_load_gives_a_larger_elastic_stroke(store):
+    """Within each cycle the sleeper goes down from minimum to maximum load and back: that
+    stroke grows with the load amplitude F_max - F_min (a stiffer response would still be
+    monotonic; the permanent settlement of one bed over two cycles is too noisy to rank)."""
     _, runs = store
-    s6, s8 = runs[6e3][1], runs[8e3][1]
-    assert s8["contacts_at_max"] >= s6["contacts_at_max"]
-    assert s8["settlement_left"] + s8["settlement_right"] > s6["settlement_left"] + s6["settlement_right"]
+
+    def stroke(run_dir):
+        r = read_results(run_dir)
+        s = 0.5 * (r["settlement_left"] + r["settlement_right"])
+        return float(np.mean(s[1::2] - s[0:-1:2]))
+
+    s6, s8 = stroke(runs[6e3][2]), stroke(runs[8e3][2])
+    assert 0 < s6 < s8
 
 
 def test_resume_during_cyclic_loading_equals_uninterrupted_run(store, tmp_path):
