@@ -8,30 +8,13 @@ from ._jit import jit
 @jit
 def rotate(q, v0, v1, v2):
     """World components of body vector v under q: v' = q v q*."""
-    w, x, y, z = q[0], q[1], q[2], q[3]
-    # t = 2 (q_vec x v); v' = v + w t + q_vec x t
-    t0 = 2.0 * (y * v2 - z * v1)
-    t1 = 2.0 * (z * v0 - x * v2)
-    t2 = 2.0 * (x * v1 - y * v0)
-    return (
-        v0 + w * t0 + (y * t2 - z * t1),
-        v1 + w * t1 + (z * t0 - x * t2),
-        v2 + w * t2 + (x * t1 - y * t0),
-    )
+    return rotate4(q[0], q[1], q[2], q[3], v0, v1, v2)
 
 
 @jit
 def rotate_inverse(q, v0, v1, v2):
     """Body components of world vector v: q* v q."""
-    w, x, y, z = q[0], -q[1], -q[2], -q[3]
-    t0 = 2.0 * (y * v2 - z * v1)
-    t1 = 2.0 * (z * v0 - x * v2)
-    t2 = 2.0 * (x * v1 - y * v0)
-    return (
-        v0 + w * t0 + (y * t2 - z * t1),
-        v1 + w * t1 + (z * t0 - x * t2),
-        v2 + w * t2 + (x * t1 - y * t0),
-    )
+    return rotate4(q[0], -q[1], -q[2], -q[3], v0, v1, v2)
 
 
 @jit
@@ -62,7 +45,8 @@ def turned(w, x, y, z, axis, angle):
 
 @jit
 def rotate4(w, x, y, z, v0, v1, v2):
-    """:func:`rotate` for a quaternion given as scalars."""
+    """v' = q v q* for q = (w, x, y, z) given as scalars: with t = 2 (q_vec x v),
+    v' = v + w t + q_vec x t."""
     t0 = 2.0 * (y * v2 - z * v1)
     t1 = 2.0 * (z * v0 - x * v2)
     t2 = 2.0 * (x * v1 - y * v0)

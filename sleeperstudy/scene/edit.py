@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..dem.state import Bodies, Pairs, Spheres, Walls
+from ..dem.state import Bodies, Spheres, Walls, empty_pairs
 from .engine import Scene, refresh_dt
 
 
@@ -40,17 +40,8 @@ def remove_bodies(scene: Scene, remove: np.ndarray) -> int:
     start = np.zeros(ns + 1, np.int64)
     np.cumsum(np.bincount(ri, minlength=ns), out=start[1:])
     n = int(keep_p.sum())
-    cap = p.j.shape[0]
-    pairs = Pairs(
-        start=start,
-        j=np.zeros(cap, np.int64),
-        fs=np.zeros((cap, 3)),
-        force=np.zeros((cap, 3)),
-        point=np.zeros((cap, 3)),
-        overlap=np.zeros(cap),
-        tstart=np.zeros(ns + 1, np.int64),
-        tpair=np.zeros(cap, np.int64),
-    )
+    pairs = empty_pairs(ns, p.j.shape[0])
+    pairs.start[:] = start
     pairs.j[:n] = new_s[cols[keep_p]]
     for f in ("fs", "force", "point", "overlap"):
         getattr(pairs, f)[:n] = getattr(p, f)[:npairs][keep_p]
@@ -112,12 +103,7 @@ def spatial_sort(scene: Scene, cell: float | None = None) -> None:
     j = np.where(flip, rows, cols)
     sign = np.where(flip, -1.0, 1.0)[:, None]  # fs and force are stored for the row sphere
     key = np.lexsort((j, i))
-    cap = p.j.shape[0]
-    pairs = Pairs(
-        start=np.zeros(ns + 1, np.int64), j=np.zeros(cap, np.int64), fs=np.zeros((cap, 3)),
-        force=np.zeros((cap, 3)), point=np.zeros((cap, 3)), overlap=np.zeros(cap),
-        tstart=np.zeros(ns + 1, np.int64), tpair=np.zeros(cap, np.int64),
-    )  # fmt: skip
+    pairs = empty_pairs(ns, p.j.shape[0])
     np.cumsum(np.bincount(i, minlength=ns), out=pairs.start[1:])
     pairs.j[:npairs] = j[key]
     pairs.fs[:npairs] = (p.fs[:npairs] * sign)[key]
