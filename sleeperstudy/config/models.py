@@ -182,7 +182,7 @@ def preset(name: str) -> RunConfig:
                 height=0.8, E=0.3e9, settle_max_time=1.5, vib_burst_time=0.1, vib_relax=0.1, settle_ke_per_clump=3e-4
             ),
             compaction=Compaction(
-                plate_speed=0.1, cycles=1, relax_material=0.05, relax_before_trim=0.05, relax_final=0.05
+                plate_speed=0.2, cycles=1, relax_material=0.05, relax_before_trim=0.05, relax_final=0.05
             ),
             sleeper=Sleeper(external=Material(E=5.1409e9, nu=0.167, mu=0.7, rho=10245.0)),
             placement=Placement(drop_time=0.15, ramp_time=0.1, hold_time=0.1),

@@ -6,7 +6,37 @@ No fastmath: the instability checks rely on NaN and Inf behaving as IEEE says, a
 bit-identical restarts rely on a fixed operation order.
 """
 
+import hashlib
+import os
+from pathlib import Path
+
 import numba
+
+
+def _source_keyed_cache_dir() -> None:
+    """Point numba's on-disk cache at a folder keyed by the hash of every kernel source.
+
+    numba's own invalidation looks only at the timestamp of a kernel's own file, so a
+    kernel whose callee changed (an edit, or an upgrade of sleeperstudy) would load stale
+    machine code. A user-set NUMBA_CACHE_DIR is respected.
+    """
+    if os.environ.get("NUMBA_CACHE_DIR"):
+        return
+    here = Path(__file__).resolve().parent
+    digest = hashlib.sha256()
+    for f in sorted(here.glob("*.py")):
+        digest.update(f.name.encode())
+        digest.update(f.read_bytes())
+    base = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "sleeperstudy" / "numba"
+    target = base / digest.hexdigest()[:16]
+    try:
+        target.mkdir(parents=True, exist_ok=True)
+    except OSError:
+        return  # unwritable home: numba falls back to __pycache__
+    numba.config.CACHE_DIR = str(target)
+
+
+_source_keyed_cache_dir()
 
 _FLAGS = {"cache": True, "error_model": "numpy", "nogil": True}
 

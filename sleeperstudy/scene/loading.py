@@ -63,13 +63,17 @@ def cyclic_load(
 
     def cycles(job: Job, ctl):
         t0 = float(job.extra["load"]["t0"][0])
+        # chunks no longer than the series interval, so the series really has 20 rows per
+        # half period (the physics does not depend on where chunks end)
+        steps_per_row = int(half_period / 20 / job.scene.params[0])
+        chunk = ctl.setdefault("chunk", max(10, min(cfg.numerics.chunk_steps, steps_per_row)))
         for k in range(ctl.get("k", 0), n_samples):
             target = t0 + k * half_period
             if "t_end" not in ctl and target - job.scene.time > 0.5 * job.scene.params[0]:
-                job.advance(ctl, duration=target - job.scene.time, chunk=cfg.numerics.chunk_steps,
+                job.advance(ctl, duration=target - job.scene.time, chunk=chunk,
                             columns=columns, sample_every=half_period / 20)  # fmt: skip
             elif "t_end" in ctl:
-                job.advance(ctl, chunk=cfg.numerics.chunk_steps, columns=columns, sample_every=half_period / 20)
+                job.advance(ctl, chunk=chunk, columns=columns, sample_every=half_period / 20)
             smp = sleeper_sample(job.scene, job.model, cfg)
             if k == 0:
                 ctl["z0"] = [smp["z_left"], smp["z_right"]]
