@@ -89,6 +89,21 @@ class Compaction(Strict):
     trim_height: float = Field(0.3, gt=0, le=10, description="clumps with centre above this are removed [m]")
     relax_final: float = Field(0.25, ge=0, le=100, description="final relaxation [s]")
     plate_gap: float = Field(0.005, ge=0, le=1, description="plate start height above the highest sphere [m]")
+    free_speed: float = Field(
+        1.0, gt=0, le=100,
+        description="plate speed while it carries no force and is more than free_margin above the highest "
+        "sphere [m/s] (plate_speed = the thesis's constant speed)",
+    )  # fmt: skip
+    free_margin: float = Field(0.001, gt=0, le=1, description="gap below which the plate moves at plate_speed [m]")
+
+    @model_validator(mode="after")
+    def _speeds(self):
+        if self.free_speed < self.plate_speed:
+            raise ValueError(
+                f"compaction.free_speed ({self.free_speed} m/s) must not be below "
+                f"compaction.plate_speed ({self.plate_speed} m/s)"
+            )
+        return self
 
 
 class Sleeper(Strict):

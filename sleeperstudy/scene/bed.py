@@ -143,21 +143,29 @@ def stages_for(cfg: RunConfig):
         def cycles():
             if c.cycles == 0:
                 return
-            # the plate moves at most ~0.02 mm between stress checks
-            step_chunk = max(10, min(chunk, int(2e-5 / (c.plate_speed * sc.params[0]))))
+            # the plate moves at most ~0.02 mm between stress checks at plate_speed and a
+            # quarter of free_margin at free_speed, so it never reaches a stone at free_speed
+            dt = sc.params[0]
+            step_chunk = max(
+                10, min(chunk, int(2e-5 / (c.plate_speed * dt)), int(c.free_margin / (4 * c.free_speed * dt)))
+            )
 
             def control(s, ctl):
                 z = float(s.walls.pos[PLATE, 2])
-                if ctl["down"] and _plate_stress(s, cfg) >= c.plate_stress:
-                    ctl["peak"].append([s.time, z, _plate_stress(s, cfg)])
-                    _move_plate(s, z, +c.plate_speed)
+                stress = _plate_stress(s, cfg)
+                if ctl["down"] and stress >= c.plate_stress:
+                    ctl["peak"].append([s.time, z, stress])
                     ctl["down"] = False
                 elif not ctl["down"] and z >= ctl["z_start"]:
                     ctl["cycle"] += 1
                     if ctl["cycle"] >= c.cycles:
                         return True
-                    _move_plate(s, z, -c.plate_speed)
                     ctl["down"] = True
+                # free travel: nothing within free_margin and no force on the plate
+                free = stress == 0.0 and z - float((s.spheres.pos[:, 2] + s.spheres.radius).max()) > c.free_margin
+                speed = (c.free_speed if free else c.plate_speed) * (-1.0 if ctl["down"] else 1.0)
+                if speed != float(s.walls.par[PLATE, 2]):
+                    _move_plate(s, z, speed)
                 return False
 
             job.advance(
