@@ -15,7 +15,7 @@ from .pair_forces import pair_forces
 from .pfm_contacts import node_displacement2, sleeper_contacts
 from .pfm_links import gather_range, link_range, load_signal
 from .sphere_forces import sphere_forces
-from .state import OK, P_DAMPING, P_DT, P_GX, P_GY, P_GZ, REBUILD
+from .state import OK, P_DAMPING, P_DT, P_E_LOADS, P_GX, P_GY, P_GZ, REBUILD
 from .walls import move_walls, sum_wall_forces
 
 
@@ -144,6 +144,19 @@ def sleeper_internal(bodies, links, loads, t, cforce, ctorque):
 
 
 @jit
+def load_power(bodies, links, loads, t):
+    """Power of the prescribed railhead loads at time t with the current node velocities [W]."""
+    F = load_signal(t, loads.signal)
+    p = 0.0
+    for q in range(loads.node.shape[0]):
+        b = links.node_body[loads.node[q]]
+        s = F * loads.factor[loads.group[q]]
+        for k in range(3):
+            p += s * loads.share[q, k] * bodies.vel[b, k]
+    return p
+
+
+@jit
 def advance_sleeper_only(bodies, links, loads, cforce, ctorque, params, clock, step, max_steps, t_end):
     """Nodes and links only, serial (the whole step is tens of microseconds: a parallel region
     would cost more than it saves). ``bodies`` must hold only sleeper nodes (isotropic, no
@@ -187,6 +200,8 @@ def advance_coupled(bodies, spheres, pairs, walls, mats, params, links, loads, s
         ov = max(ov, sleeper_contacts(bodies, spheres, mats, params, sc))
         changed += sleeper_internal(bodies, links, loads, clock[0], sc.cforce, sc.ctorque)
         disp2, speed, bad = integrate_bodies(bodies, spheres, params)
+        # the loads of this step over the displacement v_new dt (the ledger's load work)
+        params[P_E_LOADS] += load_power(bodies, links, loads, clock[0]) * dt
         clock[0] += dt
         step[0] += 1
         n += 1

@@ -55,7 +55,11 @@ def shear_and_normal(fs0, fs1, fs2, n0, n1, n2, dv0, dv1, dv2, spin_n, overlap, 
       2. fs <- fs - ks dus, dus = dv_t dt;
       3. f_n = kn overlap + cn v_approach, Coulomb cap |fs| <= mu max(f_n, 0).
     Scalars in and out (no array views in hot loops). Returns
-    (f0, f1, f2, f_n, new fs0, fs1, fs2, sliding).
+    (f0, f1, f2, f_n, new fs0, fs1, fs2, slip work, viscous work): the energy this step
+    dissipates by sliding, -(fs_old + fs_new)/2 . du - (|fs_new|^2 - |fs_old|^2) / 2 ks (the
+    work of the step's mean shear force less the spring's energy change; zero while sticking;
+    Yade's cap (|fs_trial| - cap) / ks misses the energy released when the cap falls), and
+    by the dashpot, cn v_n^2 dt, both >= 0 [J].
     """
     # 1. frame rotation
     old = math.sqrt(fs0 * fs0 + fs1 * fs1 + fs2 * fs2)
@@ -86,30 +90,42 @@ def shear_and_normal(fs0, fs1, fs2, n0, n1, n2, dv0, dv1, dv2, spin_n, overlap, 
             fs2 = fs2 * c + x2 * sn
     # 2. increment from the tangential relative velocity
     v_rel_n = dv0 * n0 + dv1 * n1 + dv2 * n2
-    fs0 -= ks * (dv0 - v_rel_n * n0) * dt
-    fs1 -= ks * (dv1 - v_rel_n * n1) * dt
-    fs2 -= ks * (dv2 - v_rel_n * n2) * dt
+    o0, o1, o2 = fs0, fs1, fs2
+    t0 = dv0 - v_rel_n * n0
+    t1 = dv1 - v_rel_n * n1
+    t2 = dv2 - v_rel_n * n2
+    fs0 -= ks * t0 * dt
+    fs1 -= ks * t1 * dt
+    fs2 -= ks * t2 * dt
+    du0, du1, du2 = t0 * dt, t1 * dt, t2 * dt
     # 3. normal force and Coulomb cap; v_rel_n > 0 means approach
     f_n = kn * overlap + cn * v_rel_n
     cap = mu * max(f_n, 0.0)
     mag = math.sqrt(fs0 * fs0 + fs1 * fs1 + fs2 * fs2)
-    sliding = False
+    slip = 0.0
     if mag > cap:
-        sliding = True
         s = cap / mag if mag > 0.0 else 0.0
         fs0 *= s
         fs1 *= s
         fs2 *= s
-    return fs0 - f_n * n0, fs1 - f_n * n1, fs2 - f_n * n2, f_n, fs0, fs1, fs2, sliding
+        if ks > 0.0:
+            # work put in over du by the mean of the old and new force (the leapfrog's
+            # effective force over a step) less the change of the stored spring energy
+            slip = (
+                -0.5 * ((o0 + fs0) * du0 + (o1 + fs1) * du1 + (o2 + fs2) * du2)
+                - 0.5 * (fs0 * fs0 + fs1 * fs1 + fs2 * fs2 - o0 * o0 - o1 * o1 - o2 * o2) / ks
+            )
+    visc = cn * v_rel_n * v_rel_n * dt
+    return fs0 - f_n * n0, fs1 - f_n * n1, fs2 - f_n * n2, f_n, fs0, fs1, fs2, slip, visc
 
 
 @jit
 def contact_force(fs, n0, n1, n2, dv0, dv1, dv2, spin_n, overlap, kn, ks, cn, mu, dt):
     """:func:`shear_and_normal` on a (3,) shear-force array updated in place.
 
-    Returns (f0, f1, f2, f_n, sliding).
+    Returns (f0, f1, f2, f_n, slip work, viscous work).
     """
-    f0, f1, f2, f_n, fs[0], fs[1], fs[2], sliding = shear_and_normal(
+    f0, f1, f2, f_n, fs[0], fs[1], fs[2], slip, visc = shear_and_normal(
         fs[0], fs[1], fs[2], n0, n1, n2, dv0, dv1, dv2, spin_n, overlap, kn, ks, cn, mu, dt
     )
-    return f0, f1, f2, f_n, sliding
+    return f0, f1, f2, f_n, slip, visc

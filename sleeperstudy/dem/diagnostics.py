@@ -56,6 +56,8 @@ def wall_energy_and_count(spheres, walls, mats):
         ms = spheres.mat[s]
         r = spheres.radius[s]
         for w in range(nw):
+            if walls.active[w] == 0:  # a withdrawn wall's last forces are stale
+                continue
             f = walls.sphere_force[s, w]
             if f[0] == 0.0 and f[1] == 0.0 and f[2] == 0.0:
                 continue

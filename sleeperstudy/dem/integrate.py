@@ -10,9 +10,11 @@ without drift, so an undamped aspherical clump keeps its energy; spheres and sle
 
 import math
 
+import numpy as np
+
 from ._jit import auto, dual, jit, prange
 from .quaternion import rotate, rotate4
-from .state import P_DAMPING, P_DT, P_GX, P_GY, P_GZ
+from .state import P_DAMPING, P_DT, P_E_DAMP, P_GX, P_GY, P_GZ
 
 
 @jit
@@ -54,7 +56,8 @@ def _rotor_step(q0, q1, q2, q3, L0, L1, L2, I0, I1, I2, axis, h):
 
 @jit
 def _integrate_block(lo, hi, bodies, spheres, dt, lam, g0, g1, g2):
-    """Bodies lo .. hi-1; returns (their spheres' max displacement^2, max speed, non-finite)."""
+    """Bodies lo .. hi-1; returns (their spheres' max displacement^2, max speed, non-finite,
+    energy removed by local damping this step [J])."""
     pos = bodies.pos
     vel = bodies.vel
     quat = bodies.quat
@@ -74,6 +77,7 @@ def _integrate_block(lo, hi, bodies, spheres, dt, lam, g0, g1, g2):
     disp2_max = 0.0
     speed_max = 0.0
     bad = 0
+    damp = 0.0
     for b in range(lo, hi):
         m = mass[b]
         F0 = fext[b, 0] + m * g0
@@ -96,16 +100,25 @@ def _integrate_block(lo, hi, bodies, spheres, dt, lam, g0, g1, g2):
             a = (F0 if k == 0 else (F1 if k == 1 else F2)) / m
             v = vel[b, k]
             if lam > 0.0:
+                a_free = a
                 a *= 1.0 - lam * _sign(a * (v + 0.5 * dt * a))
-            v += a * dt
+                # the damping force times the mean of the old and new half-step velocities
+                # is exactly its share of the leapfrog kinetic-energy change
+                damp -= m * (a - a_free) * (v + 0.5 * a * dt) * dt
+                v += a * dt
+            else:
+                v += a * dt
             vel[b, k] = v
             pos[b, k] += v * dt
         q0, q1, q2, q3 = quat[b, 0], quat[b, 1], quat[b, 2], quat[b, 3]
         if not (mask & 8):
+            dT0 = dT1 = dT2 = 0.0
             if lam > 0.0:
+                dT0, dT1, dT2 = T0, T1, T2
                 T0 *= 1.0 - lam * _sign(T0 * omega[b, 0])
                 T1 *= 1.0 - lam * _sign(T1 * omega[b, 1])
                 T2 *= 1.0 - lam * _sign(T2 * omega[b, 2])
+                dT0, dT1, dT2 = T0 - dT0, T1 - dT1, T2 - dT2
             I0, I1, I2 = inertia[b, 0], inertia[b, 1], inertia[b, 2]
             tb0, tb1, tb2 = rotate4(q0, -q1, -q2, -q3, T0, T1, T2)
             L0 = angmom[b, 0] + tb0 * dt
@@ -129,7 +142,10 @@ def _integrate_block(lo, hi, bodies, spheres, dt, lam, g0, g1, g2):
             angmom[b, 0] = L0
             angmom[b, 1] = L1
             angmom[b, 2] = L2
+            w_old0, w_old1, w_old2 = omega[b, 0], omega[b, 1], omega[b, 2]
             omega[b, 0], omega[b, 1], omega[b, 2] = rotate4(q0, q1, q2, q3, L0 / I0, L1 / I1, L2 / I2)
+            p_d = dT0 * (w_old0 + omega[b, 0]) + dT1 * (w_old1 + omega[b, 1]) + dT2 * (w_old2 + omega[b, 2])
+            damp -= 0.5 * p_d * dt
         vx, vy, vz = vel[b, 0], vel[b, 1], vel[b, 2]
         sp = math.sqrt(vx * vx + vy * vy + vz * vz)
         if not math.isfinite(sp + pos[b, 0] + pos[b, 1] + pos[b, 2]):
@@ -151,7 +167,7 @@ def _integrate_block(lo, hi, bodies, spheres, dt, lam, g0, g1, g2):
             d2 = e0 * e0 + e1 * e1 + e2 * e2
             if d2 > disp2_max:
                 disp2_max = d2
-    return disp2_max, speed_max, bad
+    return disp2_max, speed_max, bad, damp
 
 
 BLOCK = 256
@@ -163,7 +179,9 @@ def _integrate_bodies(bodies, spheres, params):
 
     Local damping (Cundall; Yade NewtonIntegrator): per component
     a_k <- a_k (1 - lambda sign(a_k (v_k + a_k dt / 2))), gravity included; for rotation
-    T_k <- T_k (1 - lambda sign(T_k omega_k)).
+    T_k <- T_k (1 - lambda sign(T_k omega_k)). The work of the damping forces over each
+    step's displacement (and of the damping torques over omega dt) goes to the ledger,
+    params[P_E_DAMP].
     """
     dt = params[P_DT]
     lam = params[P_DAMPING]
@@ -173,11 +191,15 @@ def _integrate_bodies(bodies, spheres, params):
     disp2_max = 0.0
     speed_max = 0.0
     bad = 0
+    damp = np.zeros(nblocks)
     for c in prange(nblocks):
-        d2, sp, nf = _integrate_block(c * BLOCK, min(nb, (c + 1) * BLOCK), bodies, spheres, dt, lam, g0, g1, g2)
+        lo = c * BLOCK
+        d2, sp, nf, damp[c] = _integrate_block(lo, min(nb, lo + BLOCK), bodies, spheres, dt, lam, g0, g1, g2)
         disp2_max = max(disp2_max, d2)
         speed_max = max(speed_max, sp)
         bad = max(bad, nf)
+    for c in range(nblocks):
+        params[P_E_DAMP] += damp[c]
     return disp2_max, speed_max, bad
 
 

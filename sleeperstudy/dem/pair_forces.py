@@ -7,16 +7,19 @@ also serialises threads on the shared counter) and touches no array views.
 
 import math
 
+import numpy as np
+
 from ._jit import dual, jit, prange
 from .contact_law import linear_stiffness, shear_and_normal, viscous_coefficient
-from .state import M_E, M_MU, M_NU, P_DT, P_XI
+from .state import M_E, M_MU, M_NU, P_DT, P_E_SLIP, P_E_VISC, P_XI
 
 BLOCK = 256
 
 
 @jit
 def _pair_block(lo, hi, bodies, spheres, pairs, mats, dt, xi):
-    """Rows lo .. hi-1 of the Verlet list; returns their largest overlap ratio."""
+    """Rows lo .. hi-1 of the Verlet list; returns (largest overlap ratio, slip work,
+    viscous work) [-, J, J]."""
     pos = spheres.pos
     radius = spheres.radius
     sbody = spheres.body
@@ -32,6 +35,8 @@ def _pair_block(lo, hi, bodies, spheres, pairs, mats, dt, xi):
     point = pairs.point
     povl = pairs.overlap
     worst = 0.0
+    slip = 0.0
+    visc = 0.0
     for i in range(lo, hi):
         bi = sbody[i]
         r_i = radius[i]
@@ -53,6 +58,13 @@ def _pair_block(lo, hi, bodies, spheres, pairs, mats, dt, xi):
             reach = r_i + r_j
             if dist2 >= reach * reach:
                 if povl[p] != 0.0 or fs[p, 0] != 0.0 or fs[p, 1] != 0.0 or fs[p, 2] != 0.0:
+                    # the opening contact's shear spring is dropped: its energy is dissipated
+                    fs2 = fs[p, 0] * fs[p, 0] + fs[p, 1] * fs[p, 1] + fs[p, 2] * fs[p, 2]
+                    if fs2 > 0.0:
+                        mj = smat[j]
+                        _, ks = linear_stiffness(E_i, r_i, nu_i, mats[mj, M_E], r_j, mats[mj, M_NU])
+                        if ks > 0.0:
+                            slip += 0.5 * fs2 / ks
                     povl[p] = 0.0
                     for k in range(3):
                         force[p, k] = 0.0
@@ -86,9 +98,11 @@ def _pair_block(lo, hi, bodies, spheres, pairs, mats, dt, xi):
             dv1 = (vi1 + wi2 * a0 - wi0 * a2) - (bvel[bj, 1] + wj2 * b0 - wj0 * b2)
             dv2 = (vi2 + wi0 * a1 - wi1 * a0) - (bvel[bj, 2] + wj0 * b1 - wj1 * b0)
             spin_n = 0.5 * ((wi0 + wj0) * n0 + (wi1 + wj1) * n1 + (wi2 + wj2) * n2)
-            f0, f1, f2, f_n, s0, s1, s2, sliding = shear_and_normal(
+            f0, f1, f2, f_n, s0, s1, s2, w_slip, w_visc = shear_and_normal(
                 fs[p, 0], fs[p, 1], fs[p, 2], n0, n1, n2, dv0, dv1, dv2, spin_n, overlap, kn, ks, cn, mu, dt
             )
+            slip += w_slip
+            visc += w_visc
             fs[p, 0] = s0
             fs[p, 1] = s1
             fs[p, 2] = s2
@@ -102,7 +116,7 @@ def _pair_block(lo, hi, bodies, spheres, pairs, mats, dt, xi):
             ratio = overlap / min(r_i, r_j)
             if ratio > worst:
                 worst = ratio
-    return worst
+    return worst, slip, visc
 
 
 def _pair_forces(bodies, spheres, pairs, mats, params):
@@ -110,15 +124,23 @@ def _pair_forces(bodies, spheres, pairs, mats, params):
 
     Geometry (ScGeom): normal n = (x_j - x_i)/|x_j - x_i|, overlap = R_i + R_j - d,
     contact point x_i + (R_i - overlap/2) n. Pairs out of contact get zero force and
-    lose their history. Returns the largest overlap / min(R_i, R_j).
+    lose their history. Adds the dissipated energy to the ledger (params[P_E_SLIP],
+    params[P_E_VISC], summed in block order: independent of the thread count). Returns the
+    largest overlap / min(R_i, R_j).
     """
     dt = params[P_DT]
     xi = params[P_XI]
     ns = spheres.radius.shape[0]
     nblocks = (ns + BLOCK - 1) // BLOCK
     worst = 0.0
+    work = np.zeros((nblocks, 2))
     for c in prange(nblocks):
-        worst = max(worst, _pair_block(c * BLOCK, min(ns, (c + 1) * BLOCK), bodies, spheres, pairs, mats, dt, xi))
+        lo = c * BLOCK
+        w, work[c, 0], work[c, 1] = _pair_block(lo, min(ns, lo + BLOCK), bodies, spheres, pairs, mats, dt, xi)
+        worst = max(worst, w)
+    for c in range(nblocks):
+        params[P_E_SLIP] += work[c, 0]
+        params[P_E_VISC] += work[c, 1]
     return worst
 
 

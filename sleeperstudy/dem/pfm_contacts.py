@@ -37,7 +37,7 @@ import numpy as np
 
 from ._jit import jit, pjit, prange
 from .contact_law import contact_force, linear_stiffness, viscous_coefficient
-from .state import M_E, M_MU, M_NU, P_DT, P_XI
+from .state import M_E, M_MU, M_NU, P_DT, P_E_SLIP, P_E_VISC, P_XI
 
 MAXC = 4  # contacts per (sphere, sleeper)
 MAXF = 24  # overlapping facets examined per sphere (overflow is flagged)
@@ -159,8 +159,11 @@ def _has(table, f, v):
 
 @jit
 def _candidate_block(blk, bodies, spheres, mats, sc, dt, xi, block):
-    """Contacts of candidates blk*block .. ; returns their largest overlap / r."""
+    """Contacts of candidates blk*block .. ; returns (their largest overlap / r, slip work,
+    viscous work) [-, J, J]."""
     worst = 0.0
+    slip = 0.0
+    visc = 0.0
     R = sc.ext[X_RADIUS]
     E_x = sc.ext[X_E]
     nu_x = sc.ext[X_NU]
@@ -340,6 +343,13 @@ def _candidate_block(blk, bodies, spheres, mats, sc, dt, xi, block):
                 slot_of[k] = best
         for q in range(MAXC):
             if not taken[q]:
+                # a slot whose contact ended drops its shear spring: the energy is dissipated
+                h2 = sc.hist[s, q, 0] ** 2 + sc.hist[s, q, 1] ** 2 + sc.hist[s, q, 2] ** 2
+                if h2 > 0.0:
+                    mq = spheres.mat[s]
+                    _, ks_q = linear_stiffness(mats[mq, M_E], r, mats[mq, M_NU], E_x, r if wall_like else R, nu_x)
+                    if ks_q > 0.0:
+                        slip += 0.5 * h2 / ks_q
                 sc.hactive[s, q] = 0
                 sc.hist[s, q, 0] = 0.0
                 sc.hist[s, q, 1] = 0.0
@@ -400,9 +410,11 @@ def _candidate_block(blk, bodies, spheres, mats, sc, dt, xi, block):
             dv1 = bodies.vel[b, 1] + ws2 * a0 - ws0 * a2 - v1
             dv2 = bodies.vel[b, 2] + ws0 * a1 - ws1 * a0 - v2
             spin_n = 0.5 * ((ws0 + w0) * n0 + (ws1 + w1) * n1 + (ws2 + w2) * n2)
-            g0, g1, g2, f_n, sliding = contact_force(
+            g0, g1, g2, f_n, w_slip, w_visc = contact_force(
                 sc.hist[s, q], n0, n1, n2, dv0, dv1, dv2, spin_n, overlap, kn, ks, cn, mu, dt
             )
+            slip += w_slip
+            visc += w_visc
             sc.hactive[s, q] = 1
             sc.hnormal[s, q, 0] = n0
             sc.hnormal[s, q, 1] = n1
@@ -428,7 +440,7 @@ def _candidate_block(blk, bodies, spheres, mats, sc, dt, xi, block):
             ratio = overlap / r
             if ratio > worst:
                 worst = ratio
-    return worst
+    return worst, slip, visc
 
 
 CAND_BLOCK = 16
@@ -464,18 +476,25 @@ def _scatter(sc):
 @pjit
 def sleeper_contacts(bodies, spheres, mats, params, sc):
     """All sphere-sleeper contacts of this step; adds to spheres.force/torque (call after
-    sphere_forces), fills sc.cforce/ctorque/count. Returns the largest overlap / r."""
+    sphere_forces), fills sc.cforce/ctorque/count, adds the contacts' dissipation to the
+    ledger (block order). Returns the largest overlap / r."""
     dt = params[P_DT]
     xi = params[P_XI]
     nblk = (sc.n_cand[0] + CAND_BLOCK - 1) // CAND_BLOCK
     worst = 0.0
+    work = np.zeros((nblk, 2))
     if nblk <= SERIAL_BLOCKS:
         # a resting sleeper has tens of candidates: waking a thread team costs more than them
         for blk in range(nblk):
-            worst = max(worst, _candidate_block(blk, bodies, spheres, mats, sc, dt, xi, CAND_BLOCK))
+            w, work[blk, 0], work[blk, 1] = _candidate_block(blk, bodies, spheres, mats, sc, dt, xi, CAND_BLOCK)
+            worst = max(worst, w)
     else:
         for blk in prange(nblk):
-            worst = max(worst, _candidate_block(blk, bodies, spheres, mats, sc, dt, xi, CAND_BLOCK))
+            w, work[blk, 0], work[blk, 1] = _candidate_block(blk, bodies, spheres, mats, sc, dt, xi, CAND_BLOCK)
+            worst = max(worst, w)
+    for blk in range(nblk):
+        params[P_E_SLIP] += work[blk, 0]
+        params[P_E_VISC] += work[blk, 1]
     _scatter(sc)
     return worst
 

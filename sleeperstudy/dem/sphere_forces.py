@@ -2,16 +2,19 @@
 the analytic walls (owner-computes per sphere, so the sum order is fixed). Blocks of
 spheres unpack the namedtuple fields once (see pair_forces)."""
 
+import numpy as np
+
 from ._jit import dual, jit, prange
 from .contact_law import linear_stiffness, shear_and_normal, viscous_coefficient
-from .state import M_E, M_MU, M_NU, P_DT, P_XI
+from .state import M_E, M_MU, M_NU, P_DT, P_E_SLIP, P_E_VISC, P_E_WALLS, P_XI
 
 BLOCK = 256
 
 
 @jit
 def _sphere_block(lo, hi, bodies, spheres, pairs, walls, mats, dt, xi):
-    """Totals for spheres lo .. hi-1; returns their largest wall overlap / R."""
+    """Totals for spheres lo .. hi-1; returns (largest wall overlap / R, slip work, viscous
+    work, work done by the walls) of their wall contacts [-, J, J, J]."""
     bpos = bodies.pos
     bvel = bodies.vel
     bomega = bodies.omega
@@ -39,6 +42,9 @@ def _sphere_block(lo, hi, bodies, spheres, pairs, walls, mats, dt, xi):
     wsf = walls.sphere_force
     nw = wactive.shape[0]
     worst = 0.0
+    slip = 0.0
+    visc = 0.0
+    wall_work = 0.0
     for s in range(lo, hi):
         b = sbody[s]
         X0, X1, X2 = bpos[b, 0], bpos[b, 1], bpos[b, 2]
@@ -94,6 +100,13 @@ def _sphere_block(lo, hi, bodies, spheres, pairs, walls, mats, dt, xi):
                 )
             if not inside:
                 if wsf[s, w, 0] != 0.0 or wsf[s, w, 1] != 0.0 or wsf[s, w, 2] != 0.0 or hist[s, w, 0] != 0.0:
+                    # the opening contact's shear spring is dropped: its energy is dissipated
+                    h2 = hist[s, w, 0] * hist[s, w, 0] + hist[s, w, 1] * hist[s, w, 1] + hist[s, w, 2] * hist[s, w, 2]
+                    if h2 > 0.0:
+                        mw = wmat[w]
+                        _, ks = linear_stiffness(mats[ms, M_E], r, mats[ms, M_NU], mats[mw, M_E], r, mats[mw, M_NU])
+                        if ks > 0.0:
+                            slip += 0.5 * h2 / ks
                     for k in range(3):
                         hist[s, w, k] = 0.0
                         wsf[s, w, k] = 0.0
@@ -116,7 +129,7 @@ def _sphere_block(lo, hi, bodies, spheres, pairs, walls, mats, dt, xi):
             dv1 = bvel[b, 1] + w2 * a0 - w0 * a2 - wvel[w, 1]
             dv2 = bvel[b, 2] + w0 * a1 - w1 * a0 - wvel[w, 2]
             spin_n = 0.5 * (w0 * n0 + w1 * n1 + w2 * n2)
-            g0, g1, g2, f_n, h0, h1, h2, sliding = shear_and_normal(
+            g0, g1, g2, f_n, h0, h1, h2, w_slip, w_visc = shear_and_normal(
                 hist[s, w, 0],
                 hist[s, w, 1],
                 hist[s, w, 2],
@@ -134,6 +147,10 @@ def _sphere_block(lo, hi, bodies, spheres, pairs, walls, mats, dt, xi):
                 mu,
                 dt,
             )
+            slip += w_slip
+            visc += w_visc
+            # the wall's contact point moves with the wall: power g . v_wall
+            wall_work += (g0 * wvel[w, 0] + g1 * wvel[w, 1] + g2 * wvel[w, 2]) * dt
             hist[s, w, 0] = h0
             hist[s, w, 1] = h1
             hist[s, w, 2] = h2
@@ -155,7 +172,7 @@ def _sphere_block(lo, hi, bodies, spheres, pairs, walls, mats, dt, xi):
         storque[s, 0] = t0
         storque[s, 1] = t1
         storque[s, 2] = t2
-    return worst
+    return worst, slip, visc, wall_work
 
 
 def _sphere_forces(bodies, spheres, pairs, walls, mats, params):
@@ -164,6 +181,7 @@ def _sphere_forces(bodies, spheres, pairs, walls, mats, params):
     Sphere-wall geometry: d = (x - p) . n_w, overlap = R - d for |d| < R with the centre's
     projection inside the wall's rectangle; contact normal (sphere -> wall) is -n_w,
     contact point x - n_w (R - overlap/2); both radii in kn, ks are R (PHYSICS.md sec. 3).
+    Adds the wall contacts' dissipation and the walls' work to the ledger (block order).
     Returns the largest wall overlap / R.
     """
     dt = params[P_DT]
@@ -171,10 +189,16 @@ def _sphere_forces(bodies, spheres, pairs, walls, mats, params):
     ns = spheres.radius.shape[0]
     nblocks = (ns + BLOCK - 1) // BLOCK
     worst = 0.0
+    work = np.zeros((nblocks, 3))
     for c in prange(nblocks):
-        worst = max(
-            worst, _sphere_block(c * BLOCK, min(ns, (c + 1) * BLOCK), bodies, spheres, pairs, walls, mats, dt, xi)
+        w, work[c, 0], work[c, 1], work[c, 2] = _sphere_block(
+            c * BLOCK, min(ns, (c + 1) * BLOCK), bodies, spheres, pairs, walls, mats, dt, xi
         )
+        worst = max(worst, w)
+    for c in range(nblocks):
+        params[P_E_SLIP] += work[c, 0]
+        params[P_E_VISC] += work[c, 1]
+        params[P_E_WALLS] += work[c, 2]
     return worst
 
 

@@ -82,7 +82,14 @@ P_GX, P_GY, P_GZ = 3, 4, 5  # [m/s2] gravity
 P_SKIN = 6  # [m] Verlet skin
 P_MAX_OVERLAP = 7  # [-] largest overlap / radius before the run is stopped
 P_V_LIMIT = 8  # [m/s] largest body speed before the run is stopped
-N_PARAMS = 9
+# Energy ledger: work accumulated by the kernels since the scene was made [J]. Kept in the
+# parameter record so every kernel can add to it and checkpoints carry it.
+P_E_DAMP = 9  # dissipated by local damping (>= 0)
+P_E_SLIP = 10  # dissipated by Coulomb slip in every contact (>= 0)
+P_E_VISC = 11  # dissipated by viscous normal damping (>= 0)
+P_E_WALLS = 12  # work of the moving walls on the spheres
+P_E_LOADS = 13  # work of the prescribed loads (railheads)
+N_PARAMS = 14
 
 # Material table columns
 M_E, M_NU, M_MU, M_RHO = 0, 1, 2, 3

@@ -14,7 +14,7 @@ import h5py
 import numpy as np
 
 from .. import __version__
-from ..dem.state import Bodies, Pairs, Spheres, Walls
+from ..dem.state import N_PARAMS, Bodies, Pairs, Spheres, Walls
 from . import schema as S
 
 
@@ -65,6 +65,13 @@ def save_checkpoint(path: Path, scene, config_json: str, phase: str, stage: str,
     os.replace(tmp, path)
 
 
+def _padded_params(p: np.ndarray) -> np.ndarray:
+    """Files written before the energy ledger hold 9 parameters: the ledger starts at zero."""
+    out = np.zeros(max(N_PARAMS, p.size))
+    out[: p.size] = p
+    return out
+
+
 def load_checkpoint(path: Path):
     """Return (scene, meta) where meta has config_json, phase, stage, rng_state, extra."""
     from ..scene.engine import Scene
@@ -90,10 +97,11 @@ def load_checkpoint(path: Path):
             walls=_read_tuple(f[S.WALLS], Walls),
             pairs=_read_tuple(f[S.PAIRS], Pairs),
             mats=f[S.SCENE]["mats"][()],
-            params=f[S.SCENE]["params"][()],
+            params=_padded_params(f[S.SCENE]["params"][()]),
         )
         for name in S.SCENE_ARRAYS[2:]:
-            setattr(scene, name, np.ascontiguousarray(f[S.SCENE][name][()]))
+            if name in f[S.SCENE]:  # files written before peak_overlap keep its default
+                setattr(scene, name, np.ascontiguousarray(f[S.SCENE][name][()]))
         rng = f[S.META].attrs[S.RNG_ATTR]
         extra = {g: {n: f[S.EXTRA][g][n][()] for n in f[S.EXTRA][g]} for g in f[S.EXTRA]}
         meta = dict(

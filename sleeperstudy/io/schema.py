@@ -36,7 +36,7 @@ WALLS = "state/walls"
 PAIRS = "state/pairs"
 SCENE = "state/scene"
 EXTRA = "state/extra"
-SCENE_ARRAYS = ("mats", "params", "clock", "step", "dt_info", "rebuilds")
+SCENE_ARRAYS = ("mats", "params", "clock", "step", "dt_info", "rebuilds", "peak_overlap")
 
 SERIES = "series"
 SAMPLES = "samples"

@@ -251,6 +251,7 @@ def prepare_bed(cfg: RunConfig, run_dir: Path, progress=None, checkpoint_every: 
         wall_time=sum(job.stage_wall.values()),
         wall_time_this_call=time.time() - t0,
         resumed=resumed,
+        health=job.health(),
         stages=[
             dict(
                 name=n,

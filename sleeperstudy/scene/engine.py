@@ -6,6 +6,7 @@ Orchestration only: every loop over particles or contacts lives in a numba kerne
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -42,6 +43,10 @@ class InstabilityError(RuntimeError):
     """The run became unstable; the message says where, when and what to change."""
 
 
+class StabilityWarning(UserWarning):
+    """A fixed time step above the estimated stable limit (the run may become unstable)."""
+
+
 @dataclass
 class Scene:
     """Everything that evolves, plus the fixed tables; exactly what a checkpoint holds."""
@@ -57,6 +62,8 @@ class Scene:
     # time-step bookkeeping: safety factor, fixed dt (0 = automatic), critical dt, limiting body
     dt_info: np.ndarray = field(default_factory=lambda: np.array([0.7, 0.0, np.inf, -1.0]))
     rebuilds: np.ndarray = field(default_factory=lambda: np.zeros(1, np.int64))
+    # largest overlap / radius seen since the last reset (health report)
+    peak_overlap: np.ndarray = field(default_factory=lambda: np.zeros(1))
 
     @property
     def time(self) -> float:
@@ -129,13 +136,29 @@ def refresh_dt(scene: Scene) -> None:
     scene.params[P_DT] = fixed if fixed > 0.0 else scene.dt_info[0] * scene.dt_info[2]
     if not math.isfinite(scene.params[P_DT]) or scene.params[P_DT] <= 0.0:
         raise InstabilityError(f"time step: no finite stable step (critical {scene.dt_info[2]:.3g} s); give a fixed dt")
+    if 0.0 < fixed and fixed > scene.dt_info[2] and not getattr(scene, "dt_warned", False):
+        # checked before the steps that use it; once per scene object (rebuilds are frequent)
+        scene.dt_warned = True
+        warnings.warn(
+            f"numerics.dt_fixed = {fixed:.3g} s exceeds the estimated stable limit {scene.dt_info[2]:.3g} s "
+            f"({fixed / scene.dt_info[2]:.3g}x) at step {int(scene.step[0])}, t = {scene.time:.6g} s; "
+            "the run may become unstable and is then stopped",
+            StabilityWarning,
+            stacklevel=2,
+        )
 
 
 def _instability_message(scene: Scene, status: int, worst: float) -> str:
     where = f"at step {int(scene.step[0])}, t = {scene.time:.6g} s, dt = {scene.params[P_DT]:.3g} s"
     crit = scene.dt_info[2]
-    hint = f"(stable limit {crit:.3g} s"
-    hint += f", safety {scene.dt_info[0]:.2g})" if scene.dt_info[1] <= 0 else f"; fixed dt = {scene.dt_info[1]:.3g} s)"
+    fixed = scene.dt_info[1]
+    hint = f"(stable limit {crit:.3g} s, safety {scene.dt_info[0]:.2g}"
+    if fixed > 0:
+        hint += f" not applied: numerics.dt_fixed = {fixed:.3g} s is {fixed / crit:.3g}x the limit)"
+        advice = "lower numerics.dt_fixed or set it to 0 (automatic step)"
+    else:
+        hint += ")"
+        advice = "lower the time-step safety factor or the stiffness"
     if status == NONFINITE:
         what = "non-finite position or velocity"
     elif status == OVERLAP:
@@ -144,7 +167,7 @@ def _instability_message(scene: Scene, status: int, worst: float) -> str:
         what = f"a body moves faster than v_limit {scene.params[P_V_LIMIT]:.3g} m/s (kinetic energy blow-up)"
     else:
         what = f"status {status}"
-    return f"unstable run {where}: {what} {hint}; lower the time-step safety factor or the stiffness"
+    return f"unstable run {where}: {what} {hint}; {advice}"
 
 
 PARALLEL_MIN_SPHERES = 4000
@@ -186,6 +209,8 @@ def run(scene: Scene, duration: float | None = None, steps: int | None = None, c
         status, n, worst = advance(scene, min(chunk - int(scene.step[0]) % chunk, left), t_end)
         done += n
         left -= n
+        if worst > scene.peak_overlap[0]:
+            scene.peak_overlap[0] = worst
         if status == REBUILD:
             rebuild_fn(scene)
         elif status != 0:

@@ -11,14 +11,30 @@ import numpy as np
 
 from ..config.models import RunConfig
 from ..dem._jit import set_threads
+from ..dem.state import P_SKIN
 from ..io import schema as S
 from ..io.checkpoint import save_checkpoint
 from ..io.timeseries import append_rows, truncate_rows, write_static, write_summary
 from .measure import sleeper_kinetic, sleeper_sample
 from .placement import CYCLIC, attach, load_upstream
 from .protocol import Job
-from .sleeper_engine import set_signal
+from .sleeper_engine import rebuild_coupled, set_signal
 from .sleeper_state import model_from_extra, model_to_extra
+
+
+def apply_numerics(scene, model, cfg: RunConfig) -> None:
+    """Give the placed scene this run's time-step factor, fixed dt and Verlet skin (they were
+    the bed's): ``sleeperstudy convergence`` varies them on one placed state. Unchanged values
+    (every ordinary run: numerics are part of the bed's spec) leave the state untouched."""
+    from .bed import template_for
+
+    n = cfg.numerics
+    skin = n.skin * float(template_for(cfg).radii.min())  # as the bed computes it
+    now = (float(scene.dt_info[0]), float(scene.dt_info[1]), float(scene.params[P_SKIN]))
+    if now != (n.dt_safety, n.dt_fixed, skin):
+        scene.dt_info[0], scene.dt_info[1] = n.dt_safety, n.dt_fixed
+        scene.params[P_SKIN] = skin
+        rebuild_coupled(scene, model)  # new lists for the new skin, dt refreshed with the new factor
 
 
 def cyclic_load(
@@ -57,6 +73,7 @@ def cyclic_load(
         model = model_from_extra(meta["extra"])
         job.scene = scene
         attach(job, model)
+        apply_numerics(scene, model, cfg)
         t0 = scene.time
         set_signal(model, [CYCLIC, ld.fmin, ld.fmax, ld.frequency, t0])
         job.extra["load"] = {"t0": np.array([t0])}
@@ -115,6 +132,7 @@ def cyclic_load(
         wall_time=sum(job.stage_wall.values()),
         wall_time_this_call=time.time() - t0_wall,
     )
+    summary["health"] = job.health() | dict(force_balance_error=summary["force_balance_offset_at_max"])
     save_checkpoint(run_dir / S.CHECKPOINT_FILE, job.scene, config_json, "load", "done",
                     extra=job.extra | model_to_extra(job.model))  # fmt: skip
     write_summary(result, summary)

@@ -17,6 +17,7 @@ from ..io import schema as S
 from ..io.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from ..io.timeseries import write_summary
 from .edit import spatial_sort
+from .energy import snapshot
 from .protocol import Job, substeps
 from .sleeper import prism_mesh
 from .sleeper_engine import add_sleeper, railhead_loads, run_coupled, set_signal
@@ -66,6 +67,7 @@ def coupled_runner(model):
 def attach(job: Job, model) -> None:
     job.runner = coupled_runner(model)
     job.extra_fn = lambda: model_to_extra(model)
+    job.energy_fn = lambda scene: snapshot(scene, model)
     job.model = model
 
 
@@ -137,6 +139,7 @@ def place_sleeper(cfg: RunConfig, run_dir: Path, bed_dir: Path, progress=None, c
         contacts_at_fmin=sample["contacts"],
         force_balance_offset=sample["force_balance_offset"],
         settlement_mean=None,
+        health=job.health() | dict(force_balance_error=sample["force_balance_offset"]),
         simulated_time=job.scene.time,
         wall_time=sum(job.stage_wall.values()),
         wall_time_this_call=time.time() - t0,

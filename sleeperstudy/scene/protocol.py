@@ -18,7 +18,7 @@ import numpy as np
 from ..io import schema as S
 from ..io.checkpoint import load_checkpoint, save_checkpoint
 from ..io.timeseries import append_rows, truncate_after
-from . import engine
+from . import energy, engine
 
 RESUME_FILE = "resume.h5"
 
@@ -43,12 +43,17 @@ class Job:
         self.stage_wall: dict[str, float] = {}
         self.stage_steps: dict[str, int] = {}
         self.stage_sim: dict[str, float] = {}
+        # per stage: accumulated energy changes (scene.energy) and the largest overlap ratio
+        self.energy_fn = energy.snapshot  # (scene) -> snapshot; the sleeper phases add the sleeper
+        self.stage_energy: dict[str, dict] = {}
+        self.stage_peak_overlap: dict[str, float] = {}
         self._last_save = time.time()
         self.result = self.run_dir / S.RESULT_FILE
 
     # -- checkpoints -------------------------------------------------------------------------
     def save(self, stage: int, ctl: dict, path: Path | None = None) -> None:
-        info = dict(stage=stage, ctl=ctl, wall=self.stage_wall, steps=self.stage_steps, sim=self.stage_sim)
+        info = dict(stage=stage, ctl=ctl, wall=self.stage_wall, steps=self.stage_steps, sim=self.stage_sim,
+                    energy=self.stage_energy, peak_overlap=self.stage_peak_overlap)  # fmt: skip
         save_checkpoint(
             path or self.run_dir / RESUME_FILE, self.scene, self.config_json, self.phase, json.dumps(info),
             rng_state=self.rng_state, extra=self.extra | (self.extra_fn() if self.extra_fn else {}),
@@ -73,6 +78,8 @@ class Job:
         self.stage_wall = info.get("wall", {})
         self.stage_steps = info.get("steps", {})
         self.stage_sim = info.get("sim", {})
+        self.stage_energy = info.get("energy", {})
+        self.stage_peak_overlap = info.get("peak_overlap", {})
         self.rng_state = meta["rng_state"]
         self.extra = meta["extra"]
         truncate_after(self.result, S.SERIES, "time", scene.time)
@@ -97,6 +104,8 @@ class Job:
             ctl["t_end"] = sc.time + duration if duration is not None else np.inf
             ctl["t_start"] = sc.time
             ctl["next_sample"] = sc.time
+            ctl["e_start"] = self.energy_fn(sc)
+            sc.peak_overlap[0] = 0.0
         wall0 = time.time()
         steps0 = int(sc.step[0])
         t_span = (ctl["t_end"] - ctl["t_start"]) if np.isfinite(ctl["t_end"]) else max(sc.time - ctl["t_start"], 1e-9)
@@ -126,8 +135,27 @@ class Job:
         self.stage_wall[name] = self.stage_wall.get(name, 0.0) + time.time() - wall0
         self.stage_steps[name] = self.stage_steps.get(name, 0) + int(sc.step[0]) - steps0
         self.stage_sim[name] = sc.time - ctl["t_start"]
-        for k in ("t_end", "t_start", "next_sample"):
+        energy.accumulate(self.stage_energy.setdefault(name, {}), ctl["e_start"], self.energy_fn(sc))
+        self.stage_peak_overlap[name] = max(self.stage_peak_overlap.get(name, 0.0), float(sc.peak_overlap[0]))
+        for k in ("t_end", "t_start", "next_sample", "e_start"):
             ctl.pop(k, None)
+
+    def health(self) -> dict:
+        """Numerical health of the phase so far: time step and the body limiting it, energy
+        balance per stage and overall, largest overlap ratio."""
+        sc = self.scene
+        stages = {n: energy.balance(d) for n, d in self.stage_energy.items()}
+        return dict(
+            dt=float(sc.params[0]),
+            dt_critical=float(sc.dt_info[2]),
+            dt_safety=float(sc.dt_info[0]),
+            dt_fixed=float(sc.dt_info[1]),
+            dt_limiting_body=int(sc.dt_info[3]),
+            peak_overlap_ratio=max(self.stage_peak_overlap.values(), default=0.0),
+            energy=energy.balance(energy.combine(self.stage_energy.values())),
+            energy_error_worst_stage=max((abs(b["relative_error"]) for b in stages.values()), default=0.0),
+            energy_stages=stages,
+        )
 
     def run_stages(self, stages) -> None:
         """Run ``stages`` [(name, fn)] from self.stage on, checkpointing after each."""

@@ -105,3 +105,17 @@ def test_resume_during_cyclic_loading_equals_uninterrupted_run(store, tmp_path):
     a, b = read_results(ref_dir), read_results(tmp_path)
     for k in ("sample_time", "deflection_z", "pressure", "settlement_left", "force_contacts"):
         np.testing.assert_array_equal(a[k], b[k], err_msg=k)
+
+
+def test_every_phase_reports_its_numerical_health_and_closes_its_energy_balance(store):
+    _, runs = store
+    _, summary, run_dir = runs[8e3]
+    placed = json.loads(next(run_dir.parent.glob("placement-*/placement_summary.json")).read_text())
+    for h in (summary["health"], placed["health"]):
+        assert 0 < h["dt"] <= h["dt_safety"] * h["dt_critical"] * (1 + 1e-12)
+        assert h["dt_limiting_body"] >= 0
+        assert 0 < h["peak_overlap_ratio"] < 0.3
+        e = h["energy"]
+        assert e["loads"] > 0 and e["damping"] > 0 and e["slip"] > 0
+        assert abs(e["relative_error"]) < 0.01, e  # issue 7: closes within 1 %
+    assert abs(summary["health"]["force_balance_error"]) < 0.02

@@ -1,0 +1,70 @@
+"""Energy balance of a run: state energies at the ends of each stepping interval plus the
+work ledger the kernels accumulate (dem.state P_E_*).
+
+Balance over an interval, every term in J:
+
+    d(kinetic) + d(potential) + d(elastic) = W_walls + W_loads - D_damping - D_slip - D_viscous
+
+``elastic`` is the spring energy of every contact (sphere pairs, sphere-wall, sphere-sleeper)
+and of the sleeper's links. The residual (left minus right) is the energy the time
+integration creates or loses; it is reported relative to the largest single term (the energy
+that passed through the system) or the largest kinetic + elastic energy present, if larger.
+Edits between intervals (a material switch, trimming) are outside every interval and so
+outside the balance. A scene's first interval must start from evaluated contacts (a fresh
+scene with overlaps would show their energy as created).
+"""
+
+from __future__ import annotations
+
+from ..dem.energy import link_energy, sleeper_contact_energy
+from ..dem.state import P_E_DAMP, P_E_LOADS, P_E_SLIP, P_E_VISC, P_E_WALLS
+from . import engine
+
+LEDGER = {"damping": P_E_DAMP, "slip": P_E_SLIP, "viscous": P_E_VISC, "walls": P_E_WALLS, "loads": P_E_LOADS}
+STATE = ("kinetic", "potential", "elastic")
+
+
+def snapshot(scene: engine.Scene, model=None) -> dict:
+    """State energies and ledger totals now (JSON-able floats)."""
+    d = engine.diagnose(scene)
+    elastic = d.elastic
+    if model is not None:
+        elastic += float(link_energy(scene.bodies, model.links))
+        if model.contacts is not None:
+            elastic += float(sleeper_contact_energy(scene.spheres, scene.mats, model.contacts))
+    out = dict(kinetic=d.kinetic, potential=d.potential, elastic=elastic)
+    out.update({name: float(scene.params[slot]) for name, slot in LEDGER.items()})
+    return out
+
+
+def accumulate(total: dict, start: dict, end: dict) -> None:
+    """Add the changes from ``start`` to ``end`` to ``total`` (in place)."""
+    for k in STATE + tuple(LEDGER):
+        total[k] = total.get(k, 0.0) + end[k] - start[k]
+    level = max(start["kinetic"] + start["elastic"], end["kinetic"] + end["elastic"])
+    total["level"] = max(total.get("level", 0.0), level)
+
+
+def combine(parts) -> dict:
+    total: dict = {}
+    for p in parts:
+        for k, v in p.items():
+            if k == "level":
+                total[k] = max(total.get(k, 0.0), v)
+            elif k in STATE or k in LEDGER:
+                total[k] = total.get(k, 0.0) + v
+    return total
+
+
+def balance(delta: dict) -> dict:
+    """Residual and relative error of accumulated changes ``delta`` (see the module doc)."""
+    if not delta:
+        return dict(residual=0.0, scale=0.0, relative_error=0.0)
+    stored = sum(delta.get(k, 0.0) for k in STATE)
+    supplied = delta.get("walls", 0.0) + delta.get("loads", 0.0)
+    dissipated = delta.get("damping", 0.0) + delta.get("slip", 0.0) + delta.get("viscous", 0.0)
+    residual = stored - supplied + dissipated
+    scale = max([abs(delta.get(k, 0.0)) for k in STATE + tuple(LEDGER)] + [delta.get("level", 0.0), 1e-300])
+    out = {k: float(delta.get(k, 0.0)) for k in STATE + tuple(LEDGER)}
+    out.update(residual=residual, scale=scale, relative_error=residual / scale)
+    return out
