@@ -37,6 +37,9 @@ RESULT_KEYS = {
         "porosity": ((), "1", "porosity over the whole bed"),
         "porosity_interior": ((), "1", "porosity in an interior sampling box"),
         "coordination": ((), "1", "mean contacts per clump"),
+        "energy_balance_error": ((), "1", "energy balance residual of the bed phase / its largest term"),
+        "dt": ((), "s", "time step at the end of the bed phase"),
+        "peak_overlap_ratio": ((), "1", "largest overlap / radius in the bed phase"),
     },
     "load": {
         "time": (("t",), "s", "time since the start of cyclic loading"),
@@ -58,6 +61,9 @@ RESULT_KEYS = {
         "force_applied": (("sample",), "N", "railhead loads plus sleeper weight"),
         "contact_area_fraction": (("sample",), "1", "fraction of the bottom face in contact"),
         "wall_time": ((), "s", "wall time of the load phase"),
+        "energy_balance_error": ((), "1", "energy balance residual of the load phase / its largest term"),
+        "dt": ((), "s", "time step at the end of the load phase"),
+        "peak_overlap_ratio": ((), "1", "largest overlap / radius in the load phase"),
     },
 }
 

@@ -57,6 +57,9 @@ def fake_bed(config, run_dir, progress=None) -> dict:
         "porosity": 0.402 + rng.normal(0, 0.001),
         "porosity_interior": 0.395 + rng.normal(0, 0.001),
         "coordination": 5.1 + rng.normal(0, 0.05),
+        "energy_balance_error": 1e-3 * rng.normal(),
+        "dt": 2.2e-6,
+        "peak_overlap_ratio": 0.02,
     }
     if progress:
         progress(0.5, "rainfall")
@@ -121,6 +124,9 @@ def load_results(config) -> dict:
         "force_applied": applied,
         "contact_area_fraction": 0.1 + 0.1 * is_max,
         "wall_time": 1.0,
+        "energy_balance_error": 1e-4 * rng.normal(),
+        "dt": 2.2e-6,
+        "peak_overlap_ratio": 0.01 + 0.001 * rng.random(),
     }
     assert set(out) == set(RESULT_KEYS["load"])
     return out

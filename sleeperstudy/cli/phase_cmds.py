@@ -130,7 +130,20 @@ def prepare_bed_command(
             f"(interior {'n/a' if interior is None else f'{interior:.4f}'}), "
             f"coordination {s['coordination']:.2f}; {s['wall_time']:.0f} s wall ({time.time() - t0:.0f} s this call)"
         )
+        if s.get("health"):
+            human += "\n  " + health_line(s["health"])
         emit(s | {"run": key}, json_out, human)
+
+
+def health_line(h: dict) -> str:
+    """One line of numerical health: dt and what limits it, energy balance, peak overlap."""
+    e = h["energy"]
+    return (
+        f"health: dt {h['dt']:.3g} s = {h['dt'] / h['dt_critical']:.2f} x critical (body {h['dt_limiting_body']}), "
+        f"energy balance {100 * e['relative_error']:+.2f} % of {e['scale']:.3g} J "
+        f"(worst stage {100 * h['energy_error_worst_stage']:.2f} %), "
+        f"peak overlap {100 * h['peak_overlap_ratio']:.2f} % R"
+    )
 
 
 def load_command(
@@ -173,5 +186,6 @@ def load_command(
                 f"{fmt(s['force_applied_at_last_max'], 1e-3, '.2f')} kN)",
                 f"  wall time: {s['wall_time']:.0f} s",
             ]
+            + (["  " + health_line(s["health"])] if s.get("health") else [])
         )
         emit(s | {"run": key}, json_out, human)

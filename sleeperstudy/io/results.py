@@ -20,7 +20,7 @@ def read_results(run_dir: Path, phase: str | None = None, with_summary: bool = T
     phase = phase or summary.get("phase")
     if phase == "bed":
         keys = ("mass", "clumps", "height", "porosity", "porosity_interior", "coordination")
-        return {k: summary.get(k) for k in keys} | {"summary": summary}
+        return {k: summary.get(k) for k in keys} | _health(summary) | {"summary": summary}
     if phase == "load":
         series = read_group(path, S.SERIES)
         samples = read_group(path, S.SAMPLES)
@@ -35,6 +35,7 @@ def read_results(run_dir: Path, phase: str | None = None, with_summary: bool = T
             deflection_x=static.get("deflection_x", np.zeros(0)),
             pressure_x=static.get("pressure_x", np.zeros(0)),
             wall_time=summary.get("wall_time"),
+            **_health(summary),
         )
         out.update(samples)
         if with_summary:
@@ -43,6 +44,14 @@ def read_results(run_dir: Path, phase: str | None = None, with_summary: bool = T
     if phase == "placement":
         return {"summary": summary}
     raise ValueError(f"results: {run_dir} has no phase summary; allowed phases: bed, placement, load")
+
+
+def _health(summary: dict) -> dict:
+    """The scalar health figures of a phase summary (None where a run predates them)."""
+    h = summary.get("health") or {}
+    e = h.get("energy") or {}
+    return dict(energy_balance_error=e.get("relative_error"), dt=h.get("dt"),
+                peak_overlap_ratio=h.get("peak_overlap_ratio"))  # fmt: skip
 
 
 def read_json_summary(run_dir: Path) -> dict:
