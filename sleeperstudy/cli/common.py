@@ -18,8 +18,15 @@ class UserError(Exception):
 @contextmanager
 def clean_errors():
     """Turn the project's expected failures into one clear line instead of a traceback."""
+    import warnings
+
     from pydantic import ValidationError
 
+    def one_line(message, category, filename, lineno, file=None, line=None):
+        typer.echo(f"warning: {message}", err=True)
+
+    previous = warnings.showwarning
+    warnings.showwarning = one_line  # e.g. a fixed dt above the stable limit: one line
     try:
         yield
     except ValidationError as e:
@@ -40,6 +47,8 @@ def clean_errors():
             raise
         typer.echo(f"internal error: {type(e).__name__}: {e} (set SLEEPERSTUDY_DEBUG=1 for the traceback)", err=True)
         raise typer.Exit(3) from None
+    finally:
+        warnings.showwarning = previous
 
 
 def emit(data: dict, as_json: bool, human: str) -> None:
