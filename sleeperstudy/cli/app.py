@@ -100,5 +100,14 @@ def _register_study_commands() -> None:
 _register_study_commands()
 
 
+def _register_convergence_command() -> None:
+    from .convergence_cmd import convergence_command
+
+    app.command("convergence")(convergence_command)
+
+
+_register_convergence_command()
+
+
 def main() -> None:
     app()

@@ -191,8 +191,13 @@ def report_command(
         ds = build_dataset(graph, RunStore(store), read=READER, study=spec)
     except (ValueError, OSError, KeyError) as err:
         _fail(" ".join(str(err).split()))
+    from ..convergence_store import find_results, study_upstream_walls
+
+    # bed-count cost from the store's wall times; convergence tables of the same preset beside it
+    walls = study_upstream_walls(graph, RunStore(store))
+    conv = [r for r in find_results(store) if r.get("base", {}).get("preset") == ds.attrs.get("preset")]
     try:
-        result = make_report(ds, out, title=f"Study {spec.name}")
+        result = make_report(ds, out, title=f"Study {spec.name}", upstream_walls=walls, convergence=conv)
     except (ValueError, OSError, RuntimeError, KeyError) as err:
         _fail(" ".join(str(err).split()))
     if json:

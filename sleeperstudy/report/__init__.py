@@ -21,7 +21,13 @@ def _clean(obj: Any) -> Any:
     return obj
 
 
-def make_report(ds: Any, out: Path | str, title: str = "sleeperstudy report") -> dict[str, Any]:
+def make_report(
+    ds: Any,
+    out: Path | str,
+    title: str = "sleeperstudy report",
+    upstream_walls: dict[int, float] | None = None,
+    convergence: list[dict] | None = None,
+) -> dict[str, Any]:
     """Write ``results.nc``, the figures and ``summary.md`` (+ ``summary.json``) into ``out``.
 
     Parameters
@@ -30,6 +36,10 @@ def make_report(ds: Any, out: Path | str, title: str = "sleeperstudy report") ->
         From :func:`sleeperstudy.io.netcdf.build_dataset`.
     out : path
         Output folder (created).
+    upstream_walls : dict, optional
+        Wall time [s] of bed + placement per bed seed, for the bed-count cost table.
+    convergence : list of dict, optional
+        ``sleeperstudy convergence`` tables to show next to the bed-to-bed error.
 
     Returns
     -------
@@ -39,6 +49,7 @@ def make_report(ds: Any, out: Path | str, title: str = "sleeperstudy report") ->
     from ..io.netcdf import roundtrip_problems, write_netcdf
     from . import figures as fg
     from .cases import amplitude, cases, reference, repeatability
+    from .convergence import study_sections
     from .summary import bed_statistics, case_numbers, markdown
 
     out = Path(out)
@@ -68,7 +79,8 @@ def make_report(ds: Any, out: Path | str, title: str = "sleeperstudy report") ->
         fg.bed_table_chart(beds, out),
     ]
     names = [f.name for f in files]
-    md = markdown(title, dict(ds.attrs), all_cases, beds, amps, names)
+    extra_md, cost_files, cost_numbers = study_sections(beds, out, upstream_walls, convergence)
+    md = markdown(title, dict(ds.attrs), all_cases, beds, amps, names, extra_md)
     (out / "summary.md").write_text(md, encoding="utf-8")
     result = {
         "netcdf": str(nc),
@@ -79,6 +91,8 @@ def make_report(ds: Any, out: Path | str, title: str = "sleeperstudy report") ->
         "amplitudes_kN": [c.fmax / 1e3 for c in amps],
         "runs": {c.label: case_numbers(c) for c in all_cases},
         "bed_statistics": bed_statistics(beds),
+        "cost_figures": [str(f) for f in cost_files],
+        **cost_numbers,
     }
     result = _clean(result)
     (out / "summary.json").write_text(json.dumps(result, indent=2), encoding="utf-8")

@@ -114,9 +114,16 @@ def _table(header: list[str], rows: list[list[str]]) -> list[str]:
 
 
 def markdown(
-    title: str, attrs: dict[str, Any], all_cases: list[Case], beds: list[Case], amps: list[Case], figures: list[str]
+    title: str,
+    attrs: dict[str, Any],
+    all_cases: list[Case],
+    beds: list[Case],
+    amps: list[Case],
+    figures: list[str],
+    sections: list[str] | None = None,
 ) -> str:
-    """The report's Markdown summary."""
+    """The report's Markdown summary; ``sections`` (Markdown lines: numerical error and bed-count
+    cost, :func:`sleeperstudy.report.convergence.study_sections`) follow the bed-to-bed scatter."""
     preset = attrs.get("preset", "?")
     lines = [f"# {title}", ""]
     if attrs.get("description"):
@@ -196,6 +203,7 @@ def markdown(
         lines += _table(["quantity", "unit", "n", "mean", "std", "std. error", "95 % interval of the mean"], rows)
         lines += ["", "Standard error s/sqrt(n); interval mean +- t(0.975, n-1) s/sqrt(n). "
                   "The error of the mean falls as 1/sqrt(n): four times the beds halve it.", ""]  # fmt: skip
+    lines += sections or []
     if len(amps) > 1:
         lines += [f"## Loading amplitude (bed {amps[0].seed})", ""]
         rows = []
