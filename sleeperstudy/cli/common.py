@@ -22,11 +22,11 @@ def clean_errors():
 
     from pydantic import ValidationError
 
-    def one_line(message, category, filename, lineno, file=None, line=None):
-        typer.echo(f"warning: {message}", err=True)
+    def one_line(message, category, filename, lineno, line=None):
+        return f"warning: {message}\n"
 
-    previous = warnings.showwarning
-    warnings.showwarning = one_line  # e.g. a fixed dt above the stable limit: one line
+    previous = warnings.formatwarning
+    warnings.formatwarning = one_line  # e.g. a fixed dt above the stable limit: one line
     try:
         yield
     except ValidationError as e:
@@ -48,7 +48,7 @@ def clean_errors():
         typer.echo(f"internal error: {type(e).__name__}: {e} (set SLEEPERSTUDY_DEBUG=1 for the traceback)", err=True)
         raise typer.Exit(3) from None
     finally:
-        warnings.showwarning = previous
+        warnings.formatwarning = previous
 
 
 def emit(data: dict, as_json: bool, human: str) -> None:
