@@ -113,6 +113,10 @@ def _table(header: list[str], rows: list[list[str]]) -> list[str]:
     return lines
 
 
+def _value(case: Case, name: str, scale: float = 1.0) -> str:
+    return _f(scale * float(case.data[name].values), 3) if name in case.data else "n/a"
+
+
 def markdown(
     title: str,
     attrs: dict[str, Any],
@@ -191,6 +195,18 @@ def markdown(
         rows.append([c.label, _f(1e3 * n["settlement_left_final"]), _f(1e3 * n["settlement_right_final"]),
                      _f(n.get("wall_time", math.nan))])  # fmt: skip
     lines += _table(["run", "left [mm]", "right [mm]", "load-phase wall time [s]"], rows) + [""]
+
+    lines += ["## Numerical health (docs/health.md)", ""]
+    rows = []
+    for c in all_cases:
+        rows.append([c.label, _value(c, "bed_energy_balance_error", 100), _value(c, "bed_dt", 1e6),
+                     _value(c, "energy_balance_error", 100), _value(c, "dt", 1e6),
+                     _value(c, "peak_overlap_ratio", 100)])  # fmt: skip
+    header = ["run", "bed energy balance [%]", "bed dt [us]", "load energy balance [%]", "load dt [us]",
+              "load peak overlap [% R]"]  # fmt: skip
+    lines += _table(header, rows)
+    lines += ["", "Energy balance: residual of d(kinetic + potential + elastic) = wall and load work - "
+              "dissipation, relative to its largest term.", ""]  # fmt: skip
 
     if beds:
         lines += [f"## Bed-to-bed scatter ({len(beds)} bed(s) at {beds[0].fmax / 1e3:g} kN)", ""]

@@ -97,3 +97,14 @@ def test_describe_matches_hand_computed_statistics():
     assert s["ci95_high"] - s["mean"] == pytest.approx(3.182 * s["se"])
     assert math.isnan(describe([5.0])["std"]) and describe([])["n"] == 0
     assert t975(1) == 12.706 and t975(100) == 1.96
+
+
+def test_summary_reports_every_runs_numerical_health(quick_report):
+    out, _ = quick_report
+    md = (out / "summary.md").read_text()
+    section = md.split("## Numerical health")[1].split("\n## ")[0]
+    rows = [r for r in section.splitlines() if r.startswith("| bed ")]
+    assert len(rows) == 4  # one per load run of the quick study
+    # the fakes' bed dt is 2.2e-6 s and their load peak overlap 1.0-1.1 % R
+    assert all(r.split("|")[3].strip() == "2.2" for r in rows)
+    assert all(1.0 <= float(r.split("|")[6]) <= 1.1 for r in rows)
