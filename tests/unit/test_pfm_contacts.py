@@ -1,10 +1,10 @@
-"""dem.pfm_contacts.closest_on_triangle against a NumPy twin; node integrator vs dem.integrate."""
+"""dem.triangle.closest_on_triangle against a NumPy twin; node integrator vs dem.integrate."""
 
 import numpy as np
 
 from sleeperstudy.dem.advance_sleeper import integrate_nodes
 from sleeperstudy.dem.integrate import integrate_bodies
-from sleeperstudy.dem.pfm_contacts import closest_on_triangle
+from sleeperstudy.dem.triangle import closest_on_triangle
 from sleeperstudy.scene.assemble import make_bodies, make_spheres
 from sleeperstudy.scene.engine import make_params
 
