@@ -115,6 +115,7 @@ _DEFAULTS: dict[str, Callable[[RunConfig], list[float]]] = {
     "skin": lambda c: [0.4, 0.2, 0.1, 0.05, 0.025],
     # segments per edge /4, /2, x1, x2 (31 stations: 9, 16, 31, 61)
     "stations": lambda c: [max(2, round((c.sleeper.stations - 1) * f)) + 1 for f in (0.25, 0.5, 1, 2)],
+    "remesh": lambda c: _DEFAULTS["stations"](c),
     "rainfall_E": lambda c: [c.rainfall.E / 3, c.rainfall.E, _geo(c.rainfall.E, c.ballast.E), c.ballast.E],
     "free_speed": lambda c: [
         2 * c.compaction.free_speed,
@@ -132,12 +133,14 @@ KNOBS: dict[str, Knob] = {
         Knob("dt_fixed", "numerics.dt_fixed", "load", -1, False, "s", "fixed time step, a divisor of the half period"),
         Knob("skin", "numerics.skin", "load", -1, False, "-", "Verlet skin / smallest radius"),
         Knob("stations", "sleeper.stations", "placement", +1, True, "-", "sleeper nodes per long edge"),
+        Knob("remesh", "sleeper.stations", "load", +1, True, "-", "stations swapped in on the base's placed state"),
         Knob("rainfall_E", "rainfall.E", "bed", +1, False, "Pa", "Young's modulus during rainfall"),
         Knob("free_speed", "compaction.free_speed", "bed", -1, False, "m/s", "compaction plate speed off contact"),
         Knob("scale", "clump.scale", "bed", -1, False, "-", "particle scale"),
     )
 }
 DEFAULT_KNOBS = ("dt_safety", "skin", "stations")
+MESH_KNOBS = ("stations", "remesh")  # the same sleeper: mass and bending stiffness kept
 
 
 def sorted_levels(knob: Knob, values: Sequence[float]) -> list[float]:
@@ -196,7 +199,7 @@ def variant(base: RunConfig, knob: Knob, value: float) -> RunConfig:
     for h in head:
         node = node[h]
     node[last] = int(value) if knob.integer else float(value)
-    if knob.name == "stations":
+    if knob.name in MESH_KNOBS:
         d["sleeper"]["internal"].update(sleeper_for_stations(base, int(value)))
     try:
         return RunConfig.model_validate(d)
@@ -277,7 +280,7 @@ def _run_row(lv: Level, store, log) -> tuple[dict, dict | None]:
     """Run (or reuse) one level; its table row and key outputs (None if it failed)."""
     row = {"knob": lv.knob.name, "field": lv.knob.field, "scope": lv.knob.scope, "unit": lv.knob.unit,
            "level": lv.value, "is_reference": lv.is_reference, "status": "done", "error": None}  # fmt: skip
-    if lv.knob.name == "stations":
+    if lv.knob.name in MESH_KNOBS:
         row["sleeper_internal"] = {"rho": lv.config.sleeper.internal.rho, "E": lv.config.sleeper.internal.E}
     try:
         keys = ensure_level(lv, store, log)

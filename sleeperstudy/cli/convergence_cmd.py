@@ -87,7 +87,7 @@ def convergence_command(
     knob: list[str] = typer.Option(
         None,
         "--knob",
-        help="knob to vary (repeatable): dt_safety, dt_fixed, skin, stations, rainfall_E, free_speed, scale "
+        help="knob to vary (repeatable): dt_safety, dt_fixed, skin, stations, remesh, rainfall_E, free_speed, scale "
         "(default: dt_safety, skin, stations)",
     ),  # fmt: skip
     levels: list[str] = typer.Option(

@@ -123,6 +123,9 @@ class Placement(Strict):
     ramp_time: float = Field(0.2, gt=0, le=100, description="ramp of each railhead force to F_min [s]")
     hold_time: float = Field(0.25, ge=0, le=100, description="hold at F_min [s]")
     railhead_offset: float = Field(0.55, gt=0, le=10, description="railhead distance from each end face [m]")
+    railhead_shares: Literal["equal", "consistent"] = Field(
+        "equal", description="railhead force on the 4 nearest top nodes in equal shares (thesis) or interpolated"
+    )
 
 
 class Loading(Strict):

@@ -37,6 +37,28 @@ def apply_numerics(scene, model, cfg: RunConfig) -> None:
         rebuild_coupled(scene, model)  # new lists for the new skin, dt refreshed with the new factor
 
 
+def match_sleeper(scene, model, cfg: RunConfig):
+    """The placed sleeper, or, when this run's ``sleeper`` asks for another discretisation of
+    the same prism (stations, node density, link modulus), that mesh swapped in on the same
+    ballast (scene.remesh; ``sleeperstudy convergence --knob remesh``). Ordinary runs: the
+    placed sleeper, untouched."""
+    from .placement import railhead_x, sleeper_mesh
+
+    s = cfg.sleeper
+    mesh = sleeper_mesh(cfg)
+    same = (
+        mesh.n_nodes == model.mesh.n_nodes
+        and np.isclose(model.internal["E"], s.internal.E, rtol=1e-12)
+        and (np.isclose(model.internal["rho"], s.internal.rho, rtol=1e-12))
+    )
+    if same:
+        return model
+    from .remesh import remesh_sleeper
+
+    return remesh_sleeper(scene, model, mesh, rho=s.internal.rho, E=s.internal.E,
+                          shares=cfg.placement.railhead_shares, railheads=railhead_x(cfg))  # fmt: skip
+
+
 def cyclic_load(
     cfg: RunConfig, run_dir: Path, placed_dir: Path, progress=None, checkpoint_every: float = 300.0
 ) -> dict:
@@ -70,7 +92,7 @@ def cyclic_load(
 
     def start(job: Job, ctl):
         scene, meta = load_upstream(placed_dir, "load")
-        model = model_from_extra(meta["extra"])
+        model = match_sleeper(scene, model_from_extra(meta["extra"]), cfg)
         job.scene = scene
         attach(job, model)
         apply_numerics(scene, model, cfg)

@@ -102,7 +102,8 @@ def place_sleeper(cfg: RunConfig, run_dir: Path, bed_dir: Path, progress=None, c
             E_ext=s.external.E, nu_ext=s.external.nu, mu_ext=s.external.mu, contact_radius=s.contact_radius,
             offset=offset,
         )  # fmt: skip
-        railhead_loads(model, x_left, x_right, [CONSTANT, 0.0], (cfg.loading.left_factor, cfg.loading.right_factor))
+        factors = (cfg.loading.left_factor, cfg.loading.right_factor)
+        railhead_loads(model, x_left, x_right, [CONSTANT, 0.0], factors, shares=pl.railhead_shares)
         job.scene = scene
         job.ctl_bed_top = top
         attach(job, model)

@@ -329,6 +329,38 @@ def railhead_nodes(mesh: SleeperMesh, x: float, n: int = 4) -> np.ndarray:
     return np.sort(top[np.lexsort((top, np.round(d, 12)))][:n])
 
 
+def railhead_shares(mesh: SleeperMesh, x: float, n: int = 4, mode: str = "equal") -> tuple[np.ndarray, np.ndarray]:
+    """Nodes and force shares (summing to 1) of a railhead force at ``x``.
+
+    ``equal`` (the thesis): the ``n`` nearest top nodes, 1/n each; the load's centroid then
+    moves with the mesh (31 stations: 13 mm from the railhead, 9 stations: 62 mm).
+    ``consistent``: the top nodes of the two top stations that bracket ``x``, weighted by
+    linear interpolation in x (the nodal load of a point load on a beam element), split
+    equally over each station's nodes, so the centroid is at ``x`` on every mesh.
+    """
+    if mode == "equal":
+        sel = railhead_nodes(mesh, x, n)
+        return sel, np.full(sel.size, 1.0 / sel.size)
+    if mode != "consistent":
+        raise ValueError(f"railhead shares {mode!r}: expected 'equal' or 'consistent'")
+    z = mesh.nodes[:, 2]
+    top = np.flatnonzero(z >= z.max() - 1e-6 * max(1.0, float(np.ptp(z))))
+    xs = mesh.nodes[top, 0]
+    keys = np.round(xs, 9)
+    stations = np.unique(keys)
+    hi = int(np.clip(np.searchsorted(stations, x), 1, stations.size - 1))
+    at_lo, at_hi = (top[keys == stations[k]] for k in (hi - 1, hi))
+    x_lo, x_hi = mesh.nodes[at_lo, 0].mean(), mesh.nodes[at_hi, 0].mean()
+    w_hi = float(np.clip((x - x_lo) / (x_hi - x_lo), 0.0, 1.0))
+    nodes, share = [], []
+    for at, w in ((at_lo, 1.0 - w_hi), (at_hi, w_hi)):
+        if w > 0:
+            nodes += at.tolist()
+            share += [w / at.size] * at.size
+    order = np.argsort(nodes)
+    return np.asarray(nodes, np.int64)[order], np.asarray(share)[order]
+
+
 def station_nodes(mesh: SleeperMesh, tol: float = 1e-6) -> list[np.ndarray]:
     """Nodes grouped by x station (sorted by x), for profiles and clamps."""
     x = mesh.nodes[:, 0]

@@ -33,7 +33,7 @@ from ..dem.state import NONFINITE, P_DT, P_SKIN, SPEED, Bodies
 from .assemble import make_bodies, make_spheres
 from .calibrate import CantileverResult, _profile, cantilever_mesh, network_stiffness
 from .engine import InstabilityError, Scene, make_params, rebuild, run
-from .sleeper import SleeperMesh, node_masses, railhead_nodes, station_nodes
+from .sleeper import SleeperMesh, node_masses, railhead_shares, station_nodes
 
 BLOCK_Y = 2  # bodies.blocked bit of the y translation
 CLAMPED = 1 | 2 | 4 | 8
@@ -269,17 +269,20 @@ def add_sleeper(
     return model
 
 
-def railhead_loads(model: SleeperModel, x_left: float, x_right: float, signal, factors=(1.0, 1.0), n: int = 4) -> Loads:
-    """Vertical railhead forces: each shared equally by the ``n`` top nodes nearest to it.
+def railhead_loads(
+    model: SleeperModel, x_left: float, x_right: float, signal, factors=(1.0, 1.0), n: int = 4, shares: str = "equal"
+) -> Loads:
+    """Vertical railhead forces on the top nodes (``sleeper.railhead_shares``: ``equal`` over
+    the ``n`` nearest, or ``consistent`` interpolation between the bracketing stations).
 
     signal: (8,) record of dem.pfm_links.load_signal, in N per railhead (downward positive).
     Sets and returns ``model.loads``.
     """
     nodes, share, group = [], [], []
     for g, x in enumerate((x_left, x_right)):
-        sel = railhead_nodes(model.mesh, x, n)
+        sel, w = railhead_shares(model.mesh, x, n, shares)
         nodes += sel.tolist()
-        share += [[0.0, 0.0, -1.0 / len(sel)]] * len(sel)
+        share += [[0.0, 0.0, -float(wi)] for wi in w]
         group += [g] * len(sel)
     sig = np.zeros(8)
     sig[: len(signal)] = signal

@@ -84,6 +84,61 @@ def test_small_preset_dt_error_falls_monotonically_at_the_first_peak_of_a_short_
     assert result["floor"]["dt_fixed"]["errors"]["worst_rel"] < 0.01 * rows[-2]["errors"]["worst_rel"]
 
 
+REMESH_LEVELS = [3, 5, 9, 17, 33]
+REMESH_MONOTONIC = ("deflection_rel", "pressure_rel", "force_balance_rel", "worst_rel")
+
+
+@pytest.fixture(scope="module")
+def remesh_table(tmp_path_factory):
+    """The mesh on one placed ballast state: each level's sleeper swapped in at the start of
+    the short load (knob ``remesh``), railhead loads interpolated so that they act at the
+    railhead on every mesh."""
+    d = short_load().model_dump()
+    d["placement"]["railhead_shares"] = "consistent"
+    base = RunConfig.model_validate(d)
+    store = tmp_path_factory.mktemp("remesh")
+    return store, base, run_convergence(base, ["remesh"], {"remesh": REMESH_LEVELS}, store, floor=True)
+
+
+def test_mesh_error_falls_monotonically_on_one_placed_ballast_state(remesh_table):
+    """Measured (docs/convergence.md): profile 17.7, 9.1, 4.3, 2.4 %, pressure 20, 8.2, 1.8,
+    1.8 %, force balance 7.1, 3.2, 1.3, 0.9 points for 3, 5, 9, 17 stations against 33; the
+    floor 1.6e-4. The settlement's error (16, 7, 0.8, 1.1 %) crosses zero near 9 stations, so it
+    is not asserted here."""
+    store, base, result = remesh_table
+    rows = _rows(result, "remesh")
+    assert [r["level"] for r in rows] == REMESH_LEVELS and all(r["status"] == "done" for r in rows)
+    base_keys = chain_keys(base)
+    assert all(r["runs"]["placement"] == base_keys["placement"] for r in rows)  # one placed state
+    for key in REMESH_MONOTONIC:
+        errs = [r["errors"][key] for r in rows[:-1]]
+        assert result["monotonic"]["remesh"][key], (key, errs)
+        assert errs[0] > 3 * errs[-1] > 0, (key, errs)
+    # the chaos floor of the same placed state is far below the mesh's error
+    assert result["floor"]["remesh"]["errors"]["worst_rel"] < 0.05 * rows[-2]["errors"]["worst_rel"]
+    # each level really ran its own mesh (same sleeper mass): the profile has its stations
+    for r in rows:
+        res = pipeline.read_results(store / r["runs"]["load"])
+        assert res["deflection_x"].size == r["level"]
+
+
+@pytest.mark.slow
+def test_small_preset_mesh_error_falls_monotonically_on_one_placed_ballast_state(tmp_path):
+    """The issue's mesh claim on the small preset (bed 1, 200 Hz first peak, remesh 9, 16, 31
+    against 61; about 4 min): settlement 20.8, 18.0, 13.4 % and profile 7.6, 7.4, 5.1 % fall
+    with refinement, far above the 3e-5 floor. The pressure bins (6.2, 8.6, 6.6 %) and the
+    force balance (4.5, 4.7, 3.7 points) do not (docs/convergence.md)."""
+    d = preset("small").model_dump()
+    d["loading"].update(cycles=1, frequency=200.0)
+    d["placement"]["railhead_shares"] = "consistent"
+    base = RunConfig.model_validate(d)
+    result = run_convergence(base, ["remesh"], None, tmp_path, floor=True)
+    rows = _rows(result, "remesh")
+    for key in ("settlement_rel", "deflection_rel", "worst_rel"):
+        assert result["monotonic"]["remesh"][key], (key, [r["errors"][key] for r in rows])
+    assert result["floor"]["remesh"]["errors"]["worst_rel"] < 0.01 * rows[-2]["errors"]["worst_rel"]
+
+
 def test_finer_time_step_takes_proportionally_more_steps(table):
     store, base, result = table
     placed, _ = load_checkpoint(store / chain_keys(base)["placement"] / "checkpoint.h5")

@@ -10,6 +10,7 @@ from sleeperstudy.scene.sleeper import (
     node_masses,
     prism_mesh,
     railhead_nodes,
+    railhead_shares,
     read_mesh,
     station_nodes,
 )
@@ -45,6 +46,27 @@ def test_symmetric_mesh_and_railheads():
     assert len(left) == 4 and np.all(m.nodes[left, 2] == 0.08)
     assert set(np.round(m.nodes[left, 0], 4)) == {-0.78, -0.6933}
     assert len(station_nodes(m)) == 31
+
+
+@pytest.mark.parametrize("stations", [9, 16, 31, 61])
+def test_consistent_railhead_shares_put_the_load_at_the_railhead_on_every_mesh(stations):
+    m = prism_mesh(stations=stations)
+    nodes, w = railhead_shares(m, -0.75, mode="consistent")
+    assert w.sum() == pytest.approx(1.0, abs=1e-12) and np.all(m.nodes[nodes, 2] == 0.08)
+    assert (m.nodes[nodes, 0] * w).sum() == pytest.approx(-0.75, abs=1e-12)
+    # equal shares (the thesis) on the same nodes: the centroid is off by up to half a spacing
+    eq, we = railhead_shares(m, -0.75, mode="equal")
+    off = abs((m.nodes[eq, 0] * we).sum() + 0.75)
+    assert np.array_equal(eq, nodes) and off <= 0.5 * 2.6 / (stations - 1) + 1e-12
+    assert off == pytest.approx({9: 0.0625, 16: 0.0567, 31: 0.0133, 61: 0.0083}[stations], abs=1e-4)
+
+
+def test_consistent_railhead_share_on_a_station_loads_that_station_only():
+    m = prism_mesh(stations=27)  # spacing 0.1 m: x = -0.7 is a station
+    nodes, w = railhead_shares(m, -0.7, mode="consistent")
+    assert len(nodes) == 2 and np.allclose(m.nodes[nodes, 0], -0.7) and np.allclose(w, 0.5)
+    with pytest.raises(ValueError, match="railhead shares"):
+        railhead_shares(m, -0.7, mode="lumped")
 
 
 @pytest.mark.parametrize("stations", [2, 16, 61])
