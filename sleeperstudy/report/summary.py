@@ -26,18 +26,13 @@ THESIS_TABLE7 = [
 THESIS_CONTACTS = {"min": 30, "max": 70}  # about, at 5 and 40 kN (thesis sec. 4.1.1)
 THESIS_FORCE_BALANCE = {"contact_kN": 84.01, "applied_kN": 80.73, "offset_percent": 4.06}
 
-# two-sided 95 % Student t quantiles t_{0.975, df}, df = 1..30 (beyond: normal 1.96)
-_T975 = (
-    12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160, 2.145, 2.131,
-    2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056, 2.052, 2.048, 2.045, 2.042,
-)  # fmt: skip
-
-
 def t975(df: int) -> float:
-    """Two-sided 95 % Student t quantile for ``df`` degrees of freedom."""
+    """Two-sided 95 % Student t quantile for ``df`` degrees of freedom (t_{0.975, df})."""
     if df < 1:
         return float("nan")
-    return _T975[df - 1] if df <= len(_T975) else 1.96
+    from scipy.stats import t
+
+    return float(t.ppf(0.975, df))
 
 
 def describe(values: list[float] | np.ndarray) -> dict[str, float]:

@@ -153,9 +153,10 @@ def test_bed_count_table_uses_student_t_and_projects_beyond_the_measured_beds():
     assert tab["beds_needed"]["settlement"] == {"n": need, "wall_time": 100.0 * need}
 
 
-def test_report_t975_table_matches_scipy_where_tabulated():
-    for df in range(1, 31):
-        assert summary_t975(df) == pytest.approx(stats.t.ppf(0.975, df), abs=6e-4)
+def test_report_t975_matches_the_tabulated_student_quantiles():
+    # hand values of a printed t table, including beyond 30 degrees of freedom
+    for df, t in ((1, 12.706), (2, 4.303), (10, 2.228), (30, 2.042), (31, 2.040), (60, 2.000), (120, 1.980)):
+        assert summary_t975(df) == pytest.approx(t, abs=6e-4)
 
 
 def test_levels_are_sorted_coarse_to_fine_with_the_finest_as_reference():

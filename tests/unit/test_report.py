@@ -94,9 +94,9 @@ def test_describe_matches_hand_computed_statistics():
     assert s["n"] == 4 and s["mean"] == 2.5
     assert s["std"] == pytest.approx(np.std([1, 2, 3, 4], ddof=1))
     assert s["se"] == pytest.approx(s["std"] / 2)
-    assert s["ci95_high"] - s["mean"] == pytest.approx(3.182 * s["se"])
+    assert s["ci95_high"] - s["mean"] == pytest.approx(3.182 * s["se"], rel=2e-4)
     assert math.isnan(describe([5.0])["std"]) and describe([])["n"] == 0
-    assert t975(1) == 12.706 and t975(100) == 1.96
+    assert t975(1) == pytest.approx(12.706, abs=5e-4) and t975(100) == pytest.approx(1.984, abs=5e-4)
 
 
 def test_summary_reports_every_runs_numerical_health(quick_report):
