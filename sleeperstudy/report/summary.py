@@ -26,6 +26,7 @@ THESIS_TABLE7 = [
 THESIS_CONTACTS = {"min": 30, "max": 70}  # about, at 5 and 40 kN (thesis sec. 4.1.1)
 THESIS_FORCE_BALANCE = {"contact_kN": 84.01, "applied_kN": 80.73, "offset_percent": 4.06}
 
+
 def t975(df: int) -> float:
     """Two-sided 95 % Student t quantile for ``df`` degrees of freedom (t_{0.975, df})."""
     if df < 1:

@@ -125,7 +125,10 @@ def stages_for(cfg: RunConfig):
         def update():
             set_material(job.scene, BALLAST, E=cfg.ballast.E, mu=cfg.ballast.mu)
 
-        substeps(ctl, [update, lambda: job.advance(ctl, duration=c.relax_material, chunk=chunk, columns=_columns(cfg))])
+        def relax():
+            job.advance(ctl, duration=c.relax_material, chunk=chunk, columns=_columns(cfg), after_edit=True)
+
+        substeps(ctl, [update, relax])
 
     def compaction(job: Job, ctl):
         sc = job.scene

@@ -11,13 +11,19 @@ integration creates or loses; it is reported relative to the largest single term
 that passed through the system) or the largest kinetic + elastic energy present, if larger.
 Edits between intervals (a material switch, trimming) are outside every interval and so
 outside the balance. A scene's first interval must start from evaluated contacts (a fresh
-scene with overlaps would show their energy as created).
+scene with overlaps would show their energy as created); after an edit that changes the
+contact law (a material switch) the stored wall forces are the old material's, so the
+interval starts from ``snapshot_fresh``: the contacts evaluated anew, on a copy.
 """
 
 from __future__ import annotations
 
+import dataclasses
+
 from ..dem.energy import link_energy, sleeper_contact_energy
-from ..dem.state import P_E_DAMP, P_E_LOADS, P_E_SLIP, P_E_VISC, P_E_WALLS
+from ..dem.pair_forces import pair_forces
+from ..dem.sphere_forces import sphere_forces
+from ..dem.state import P_DT, P_E_DAMP, P_E_LOADS, P_E_SLIP, P_E_VISC, P_E_WALLS
 from . import engine
 
 LEDGER = {"damping": P_E_DAMP, "slip": P_E_SLIP, "viscous": P_E_VISC, "walls": P_E_WALLS, "loads": P_E_LOADS}
@@ -35,6 +41,23 @@ def snapshot(scene: engine.Scene, model=None) -> dict:
     out = dict(kinetic=d.kinetic, potential=d.potential, elastic=elastic)
     out.update({name: float(scene.params[slot]) for name, slot in LEDGER.items()})
     return out
+
+
+def snapshot_fresh(scene: engine.Scene) -> dict:
+    """``snapshot`` of a ballast scene with its contact forces evaluated anew at the current
+    positions and materials (a zero-length step on a copy: no shear increment, no viscous or
+    wall work; a spring capped by a new friction coefficient is counted as slip, as the first
+    real step would). The scene itself is untouched, so the trajectory does not change."""
+
+    def dup(nt):
+        return type(nt)(*[a.copy() for a in nt])
+
+    c = dataclasses.replace(scene, bodies=dup(scene.bodies), spheres=dup(scene.spheres), walls=dup(scene.walls),
+                            pairs=dup(scene.pairs), params=scene.params.copy())  # fmt: skip
+    c.params[P_DT] = 0.0
+    pair_forces(c.bodies, c.spheres, c.pairs, c.mats, c.params)
+    sphere_forces(c.bodies, c.spheres, c.pairs, c.walls, c.mats, c.params)
+    return snapshot(c)
 
 
 def accumulate(total: dict, start: dict, end: dict) -> None:

@@ -95,16 +95,19 @@ class Job:
         row.update(extra_columns)
         append_rows(self.result, S.SERIES, row)
 
-    def advance(self, ctl: dict, duration=None, until=None, chunk=2000, sample_every=0.01, on_chunk=None, columns=None):
+    def advance(self, ctl: dict, duration=None, until=None, chunk=2000, sample_every=0.01, on_chunk=None, columns=None,
+                after_edit: bool = False):  # fmt: skip
         """Run the current stage for ``duration`` [s] (from ctl['t_end'] once set, so a resume
         keeps the same end) or until ``until(scene)`` is true; records series rows every
-        ``sample_every`` [s] of simulated time; checkpoints mid-stage."""
+        ``sample_every`` [s] of simulated time; checkpoints mid-stage. ``after_edit``: the
+        contact law changed since the last step, so the energy balance starts from the
+        contacts evaluated anew (energy.snapshot_fresh)."""
         sc = self.scene
         if "t_end" not in ctl:
             ctl["t_end"] = sc.time + duration if duration is not None else np.inf
             ctl["t_start"] = sc.time
             ctl["next_sample"] = sc.time
-            ctl["e_start"] = self.energy_fn(sc)
+            ctl["e_start"] = energy.snapshot_fresh(sc) if after_edit else self.energy_fn(sc)
             sc.peak_overlap[0] = 0.0
         wall0 = time.time()
         steps0 = int(sc.step[0])
@@ -134,7 +137,7 @@ class Job:
         name = self.stage_name
         self.stage_wall[name] = self.stage_wall.get(name, 0.0) + time.time() - wall0
         self.stage_steps[name] = self.stage_steps.get(name, 0) + int(sc.step[0]) - steps0
-        self.stage_sim[name] = sc.time - ctl["t_start"]
+        self.stage_sim[name] = self.stage_sim.get(name, 0.0) + sc.time - ctl["t_start"]  # every substep
         energy.accumulate(self.stage_energy.setdefault(name, {}), ctl["e_start"], self.energy_fn(sc))
         self.stage_peak_overlap[name] = max(self.stage_peak_overlap.get(name, 0.0), float(sc.peak_overlap[0]))
         for k in ("t_end", "t_start", "next_sample", "e_start"):

@@ -91,3 +91,27 @@ def test_porosity_of_a_simple_cubic_packing_is_1_minus_pi_over_6():
     # a box through sphere centres: each cut sphere contributes the same fraction
     cut = porosity(pos, rad, (g[1], g[1], g[1]), (g[-2], g[-2], g[-2]), r / 20)
     assert cut == pytest.approx(1 - np.pi / 6, abs=3e-3)
+
+
+def test_every_bed_stage_closes_its_energy_balance_within_1_percent(beds):
+    """Issue 7 on the tiny bed: each stage's work against stored plus dissipated energy,
+    including the material switch (its interval starts from the contacts evaluated with the
+    new material; before that fix the stage showed +1.0 %, a 30 GPa small bed 15.7 %)."""
+    s, _ = beds["a"]
+    stages = s["health"]["energy_stages"]
+    assert {"settle", "vibration", "material", "final-relax"} <= set(stages)
+    for name, b in stages.items():
+        assert abs(b["relative_error"]) < 0.01, (name, b)
+    assert abs(s["health"]["energy"]["relative_error"]) < 0.01
+
+
+def test_stage_times_add_up_to_the_simulated_time(beds):
+    """Stages with several stepping intervals (vibration: bursts and relaxations) count every
+    interval; the rainfall itself does not step."""
+    s, _ = beds["a"]
+    cfg = tiny_config(1)
+    stages = {st["name"]: st for st in s["stages"]}
+    assert sum(st["simulated_time"] for st in s["stages"]) == pytest.approx(s["simulated_time"], abs=1e-6)
+    r = cfg.rainfall
+    vib = r.vib_bursts * r.vib_burst_time + (r.vib_bursts - 1) * r.vib_relax
+    assert stages["vibration"]["simulated_time"] >= vib - 1e-6
