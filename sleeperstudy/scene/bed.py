@@ -261,7 +261,7 @@ def prepare_bed(cfg: RunConfig, run_dir: Path, progress=None, checkpoint_every: 
                 wall_time=job.stage_wall.get(n, 0.0),
                 steps=job.stage_steps.get(n, 0),
                 simulated_time=job.stage_sim.get(n, 0.0),
-                sphere_steps_per_s=(job.stage_steps.get(n, 0) * ns / job.stage_wall[n])
+                sphere_steps_per_s=(job.stage_sphere_steps.get(n, job.stage_steps.get(n, 0) * ns) / job.stage_wall[n])
                 if job.stage_wall.get(n)
                 else 0.0,
             )

@@ -42,6 +42,7 @@ class Job:
         self.after_stage = None  # callable(job) run after each stage, before its checkpoint
         self.stage_wall: dict[str, float] = {}
         self.stage_steps: dict[str, int] = {}
+        self.stage_sphere_steps: dict[str, float] = {}  # spheres x steps (trimming changes the count)
         self.stage_sim: dict[str, float] = {}
         # per stage: accumulated energy changes (scene.energy) and the largest overlap ratio
         self.energy_fn = energy.snapshot  # (scene) -> snapshot; the sleeper phases add the sleeper
@@ -53,6 +54,7 @@ class Job:
     # -- checkpoints -------------------------------------------------------------------------
     def save(self, stage: int, ctl: dict, path: Path | None = None) -> None:
         info = dict(stage=stage, ctl=ctl, wall=self.stage_wall, steps=self.stage_steps, sim=self.stage_sim,
+                    sphere_steps=self.stage_sphere_steps,
                     energy=self.stage_energy, peak_overlap=self.stage_peak_overlap)  # fmt: skip
         save_checkpoint(
             path or self.run_dir / RESUME_FILE, self.scene, self.config_json, self.phase, json.dumps(info),
@@ -77,6 +79,7 @@ class Job:
         self.ctl = info["ctl"]
         self.stage_wall = info.get("wall", {})
         self.stage_steps = info.get("steps", {})
+        self.stage_sphere_steps = info.get("sphere_steps", {})
         self.stage_sim = info.get("sim", {})
         self.stage_energy = info.get("energy", {})
         self.stage_peak_overlap = info.get("peak_overlap", {})
@@ -137,6 +140,8 @@ class Job:
         name = self.stage_name
         self.stage_wall[name] = self.stage_wall.get(name, 0.0) + time.time() - wall0
         self.stage_steps[name] = self.stage_steps.get(name, 0) + int(sc.step[0]) - steps0
+        ns = sc.spheres.radius.shape[0]
+        self.stage_sphere_steps[name] = self.stage_sphere_steps.get(name, 0.0) + float(ns) * (int(sc.step[0]) - steps0)
         self.stage_sim[name] = self.stage_sim.get(name, 0.0) + sc.time - ctl["t_start"]  # every substep
         energy.accumulate(self.stage_energy.setdefault(name, {}), ctl["e_start"], self.energy_fn(sc))
         self.stage_peak_overlap[name] = max(self.stage_peak_overlap.get(name, 0.0), float(sc.peak_overlap[0]))
