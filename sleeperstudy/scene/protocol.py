@@ -23,6 +23,22 @@ from . import energy, engine
 RESUME_FILE = "resume.h5"
 
 
+def same_phase_config(saved_json: str, config_json: str, phase: str) -> bool:
+    """Whether a checkpoint's configuration gives the same ``phase`` as this one: the fields
+    the phase depends on (pipeline.phase_spec), with fields added to the models since the
+    checkpoint was written taking their defaults."""
+    from ..config.models import RunConfig
+    from ..pipeline import phase_spec
+
+    try:
+        if json.loads(saved_json) == json.loads(config_json):
+            return True
+        a, b = (RunConfig.model_validate_json(j) for j in (saved_json, config_json))
+    except ValueError:  # json.JSONDecodeError and pydantic.ValidationError are ValueErrors
+        return False
+    return phase_spec(a, phase) == phase_spec(b, phase)
+
+
 class Job:
     def __init__(self, run_dir: Path, phase: str, config_json: str, progress=None, checkpoint_every: float = 300.0):
         self.run_dir = Path(run_dir)
@@ -69,7 +85,7 @@ class Job:
         scene, meta = load_checkpoint(path)
         if meta["phase"] != self.phase:
             return False
-        if json.loads(meta["config_json"]) != json.loads(self.config_json):
+        if not same_phase_config(meta["config_json"], self.config_json, self.phase):
             raise RuntimeError(
                 f"resume: {path} was written for another configuration; delete it or use a new run folder"
             )
@@ -112,6 +128,8 @@ class Job:
             ctl["next_sample"] = sc.time
             ctl["e_start"] = energy.snapshot_fresh(sc) if after_edit else self.energy_fn(sc)
             sc.peak_overlap[0] = 0.0
+        elif "e_start" not in ctl:  # a checkpoint from before the energy ledger: balance from here
+            ctl["e_start"] = self.energy_fn(sc)
         wall0 = time.time()
         steps0 = int(sc.step[0])
         t_span = (ctl["t_end"] - ctl["t_start"]) if np.isfinite(ctl["t_end"]) else max(sc.time - ctl["t_start"], 1e-9)
