@@ -68,6 +68,12 @@ RESULT_KEYS = {
 }
 
 
+# Fields added after runs were stored, with the value that reproduces those runs: left out of
+# the spec at that value, so a stored run keeps its id (and is reused) when a later version
+# adds an option whose default changes nothing.
+ADDED_FIELDS = {("placement", "railhead_shares"): "equal", ("compaction", "trim_by"): "centre"}
+
+
 def phase_spec(config: RunConfig, phase: str) -> dict:
     """The JSON-able part of ``config`` that ``phase`` (and its upstream phases) depend on.
 
@@ -76,6 +82,9 @@ def phase_spec(config: RunConfig, phase: str) -> dict:
     data = config.model_dump(mode="json")
     data["numerics"].pop("threads")
     data.pop("preset")
+    for (section, key), legacy in ADDED_FIELDS.items():
+        if data[section].get(key) == legacy:
+            data[section].pop(key)
     if phase == "bed":
         return {k: data[k] for k in _BED_KEYS}
     if phase == "placement":

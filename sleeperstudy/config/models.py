@@ -86,7 +86,10 @@ class Compaction(Strict):
     rounds: int = Field(2, ge=1, le=10, description="compaction rounds, trimming after each but the last [-]")
     relax_material: float = Field(0.1, ge=0, le=100, description="relaxation after the material update [s]")
     relax_before_trim: float = Field(0.1, ge=0, le=100, description="relaxation before trimming [s]")
-    trim_height: float = Field(0.3, gt=0, le=10, description="clumps with centre above this are removed [m]")
+    trim_height: float = Field(0.3, gt=0, le=10, description="clumps above this are removed [m]")
+    trim_by: Literal["centre", "top"] = Field(
+        "centre", description="a clump is above trim_height by its centre, or by any sphere's top"
+    )
     relax_final: float = Field(0.25, ge=0, le=100, description="final relaxation [s]")
     plate_gap: float = Field(0.005, ge=0, le=1, description="plate start height above the highest sphere [m]")
     free_speed: float = Field(

@@ -41,6 +41,17 @@ def clump_count(cfg: RunConfig) -> int:
     return math.ceil(r.overfill * r.solid_fraction * cfg.box.length * cfg.box.width * r.target_height / v_clump)
 
 
+def above_trim(scene, height: float, by: str) -> np.ndarray:
+    """(n_bodies,) bool: clumps to trim. ``centre``: the clump's centre above ``height``;
+    ``top``: any of its spheres reaches above it (nothing of the bed stays above the line)."""
+    if by == "centre":
+        return scene.bodies.pos[:, 2] > height
+    sp = scene.spheres
+    out = np.zeros(scene.bodies.mass.shape[0], bool)
+    np.logical_or.at(out, sp.body, sp.pos[:, 2] + sp.radius > height)
+    return out
+
+
 def build_rainfall(cfg: RunConfig, rng: np.random.Generator) -> engine.Scene:
     tpl = template_for(cfg)
     L, W = cfg.box.length, cfg.box.width
@@ -189,7 +200,7 @@ def stages_for(cfg: RunConfig):
 
     def trim(job: Job, ctl):
         sc = job.scene
-        removed = remove_bodies(sc, sc.bodies.pos[:, 2] > c.trim_height)
+        removed = remove_bodies(sc, above_trim(sc, c.trim_height, c.trim_by))
         job.extra.setdefault("trim", {})
         job.extra["trim"][f"removed_{job.stage}"] = np.array([removed])
 

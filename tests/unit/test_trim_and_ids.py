@@ -1,0 +1,43 @@
+"""Trimming criterion (compaction.trim_by) and run ids that survive fields added later."""
+
+import numpy as np
+
+from sleeperstudy.config.models import RunConfig, preset
+from sleeperstudy.pipeline import ADDED_FIELDS, phase_spec
+from sleeperstudy.scene.assemble import make_bodies, make_spheres, make_walls
+from sleeperstudy.scene.bed import above_trim
+from sleeperstudy.scene.engine import make_params, new_scene
+from sleeperstudy.study.graph import run_id
+
+
+def _two_clumps():
+    """Clump 0: centre 0.28 m, one sphere's top at 0.31 m; clump 1: wholly below 0.3 m."""
+    centres = np.array([[0.0, 0.0, 0.28], [0.5, 0.0, 0.20]])
+    b = make_bodies(centres, np.full(2, 0.1), np.full((2, 3), 1e-5), first_sphere=np.array([0, 2, 4]))
+    offsets = np.array([[0.0, 0.0, 0.01], [0.0, 0.0, -0.01], [0.01, 0.0, 0.0], [-0.01, 0.0, 0.0]])
+    s = make_spheres(np.array([0, 0, 1, 1]), offsets, np.full(4, 0.02), np.zeros(4, np.int64))
+    mats = np.array([[30e9, 0.2, 0.45, 2660.0]])
+    return new_scene(b, s, make_walls([], 4), mats, make_params())
+
+
+def test_trim_by_centre_keeps_a_stone_that_pokes_above_the_line_by_top_removes_it():
+    sc = _two_clumps()
+    assert above_trim(sc, 0.3, "centre").tolist() == [False, False]
+    assert above_trim(sc, 0.3, "top").tolist() == [True, False]
+    assert above_trim(sc, 0.25, "centre").tolist() == [True, False]
+
+
+def test_fields_added_later_keep_stored_run_ids_at_their_legacy_value():
+    base = preset("thesis")
+    for (section, key), legacy in ADDED_FIELDS.items():
+        assert getattr(getattr(base, section), key) == legacy  # the default reproduces old runs
+        assert key not in phase_spec(base, "load")[section]
+    d = base.model_dump()
+    d["compaction"]["trim_by"] = "top"
+    top = RunConfig.model_validate(d)
+    assert phase_spec(top, "bed")["compaction"]["trim_by"] == "top"
+    assert run_id(top, "bed") != run_id(base, "bed")
+    d = base.model_dump()
+    d["placement"]["railhead_shares"] = "consistent"
+    cons = RunConfig.model_validate(d)
+    assert run_id(cons, "bed") == run_id(base, "bed") and run_id(cons, "placement") != run_id(base, "placement")
