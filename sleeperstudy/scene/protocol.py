@@ -130,6 +130,10 @@ class Job:
             sc.peak_overlap[0] = 0.0
         elif "e_start" not in ctl:  # a checkpoint from before the energy ledger: balance from here
             ctl["e_start"] = self.energy_fn(sc)
+        # wall time and steps of this interval in processes before a resume (saved with each
+        # mid-stage checkpoint), so an interrupted stage still counts all of its work
+        wall_before = ctl.get("wall_before", 0.0)
+        steps_before = ctl.get("steps_before", 0)
         wall0 = time.time()
         steps0 = int(sc.step[0])
         t_span = (ctl["t_end"] - ctl["t_start"]) if np.isfinite(ctl["t_end"]) else max(sc.time - ctl["t_start"], 1e-9)
@@ -146,6 +150,8 @@ class Job:
             if until is not None and until(s):
                 stop = True
             if not stop and time.time() - self._last_save > self.checkpoint_every:
+                ctl["wall_before"] = wall_before + time.time() - wall0
+                ctl["steps_before"] = steps_before + int(s.step[0]) - steps0
                 self.save(self.stage, ctl)
             return stop
 
@@ -156,14 +162,15 @@ class Job:
             else:
                 self.runner(sc, remaining, chunk, hook)
         name = self.stage_name
-        self.stage_wall[name] = self.stage_wall.get(name, 0.0) + time.time() - wall0
-        self.stage_steps[name] = self.stage_steps.get(name, 0) + int(sc.step[0]) - steps0
+        steps = steps_before + int(sc.step[0]) - steps0
+        self.stage_wall[name] = self.stage_wall.get(name, 0.0) + wall_before + time.time() - wall0
+        self.stage_steps[name] = self.stage_steps.get(name, 0) + steps
         ns = sc.spheres.radius.shape[0]
-        self.stage_sphere_steps[name] = self.stage_sphere_steps.get(name, 0.0) + float(ns) * (int(sc.step[0]) - steps0)
+        self.stage_sphere_steps[name] = self.stage_sphere_steps.get(name, 0.0) + float(ns) * steps
         self.stage_sim[name] = self.stage_sim.get(name, 0.0) + sc.time - ctl["t_start"]  # every substep
         energy.accumulate(self.stage_energy.setdefault(name, {}), ctl["e_start"], self.energy_fn(sc))
         self.stage_peak_overlap[name] = max(self.stage_peak_overlap.get(name, 0.0), float(sc.peak_overlap[0]))
-        for k in ("t_end", "t_start", "next_sample", "e_start"):
+        for k in ("t_end", "t_start", "next_sample", "e_start", "wall_before", "steps_before"):
             ctl.pop(k, None)
 
     def health(self) -> dict:

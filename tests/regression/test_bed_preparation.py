@@ -76,6 +76,10 @@ def test_resume_after_interruption_equals_uninterrupted_run(beds, tmp_path):
     for f in ("pos", "vel", "quat", "angmom"):
         np.testing.assert_array_equal(getattr(got.bodies, f), getattr(ref.bodies, f), err_msg=f)
     assert got.time == ref.time
+    # the interrupted stage counts the steps done before the interruption too
+    ref_steps = {st["name"]: st["steps"] for st in beds["a"][0]["stages"]}
+    assert {st["name"]: st["steps"] for st in s["stages"]} == ref_steps
+    assert s["steps"] == sum(ref_steps.values())
 
 
 def test_porosity_of_a_simple_cubic_packing_is_1_minus_pi_over_6():
