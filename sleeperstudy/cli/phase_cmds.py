@@ -184,6 +184,8 @@ def load_command(
                 f"  force balance at F_max: {fmt(s['force_balance_offset_at_max'], 100, '+.2f')} % "
                 f"({fmt(s['force_contacts_at_last_max'], 1e-3, '.2f')} vs "
                 f"{fmt(s['force_applied_at_last_max'], 1e-3, '.2f')} kN)",
+                f"  W shape at the last F_max: centre {fmt(s.get('w_centre_rise_at_last_max'), 1e3, '+.2f')} mm, "
+                f"ends {fmt(s.get('w_end_rise_at_last_max'), 1e3, '+.2f')} mm above the railheads",
                 f"  wall time: {s['wall_time']:.0f} s",
             ]
             + (["  " + health_line(s["health"])] if s.get("health") else [])

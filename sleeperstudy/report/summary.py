@@ -12,7 +12,8 @@ from typing import Any
 
 import numpy as np
 
-from .cases import Case, extremes
+from ..scene.profile_shape import w_shape
+from .cases import Case, extremes, station_axis
 
 # Thesis table 7 (bed mass [kg], height [mm], clumps [-], porosity [-])
 THESIS_TABLE7 = [
@@ -67,6 +68,7 @@ def case_numbers(case: Case) -> dict[str, float]:
     for side in ("left", "right"):
         _, s = extremes(case.data, f"settlement_{side}", 0)
         out[f"settlement_{side}_final"] = float(s[-1]) if len(s) else math.nan
+    out.update(shape_numbers(case))
     _, area = extremes(case.data, "contact_area_fraction", 1)
     out["contact_area_fraction_max_last"] = float(area[-1]) if len(area) else math.nan
     for name in ("mass", "height", "clumps", "porosity", "porosity_interior", "coordination"):
@@ -76,12 +78,32 @@ def case_numbers(case: Case) -> dict[str, float]:
     return out
 
 
+def shape_numbers(case: Case) -> dict[str, float]:
+    """W shape of the bottom profile at the last minimum and the last maximum (scene.profile_shape)."""
+    out: dict[str, float] = {}
+    rx = case.data.attrs.get("railhead_x_m")
+    x = station_axis(case.data, "x", "deflection_x")
+    for level, tag in ((0, "min"), (1, "max")):
+        _, z = extremes(case.data, "deflection_z", level)
+        if rx is None or not len(z):
+            shape = dict(centre_rise=math.nan, end_rise=math.nan, tilt=math.nan, is_w=False)
+        else:
+            shape = w_shape(x, z[-1], -float(rx), float(rx))
+        out[f"w_centre_rise_{tag}_last"] = shape["centre_rise"]
+        out[f"w_end_rise_{tag}_last"] = shape["end_rise"]
+        out[f"tilt_{tag}_last"] = shape["tilt"]
+        out[f"is_w_{tag}_last"] = float(shape["is_w"])
+    return out
+
+
 STAT_QUANTITIES = (
     ("settlement_left_final", "settlement, left railhead, after the last cycle", "mm", 1e3),
     ("settlement_right_final", "settlement, right railhead, after the last cycle", "mm", 1e3),
     ("contacts_max_last", "contacts at maximum load, last cycle", "-", 1.0),
     ("contacts_min_last", "contacts at minimum load, last cycle", "-", 1.0),
     ("force_balance_peak", "force-balance offset at the last peak", "%", 100.0),
+    ("w_centre_rise_max_last", "W: centre above the railheads at the last maximum", "mm", 1e3),
+    ("w_end_rise_max_last", "W: ends above the railheads at the last maximum", "mm", 1e3),
     ("bed_porosity", "bed porosity (whole bed)", "-", 1.0),
     ("bed_porosity_interior", "bed porosity (interior box)", "-", 1.0),
     ("bed_mass", "bed mass", "kg", 1.0),
@@ -191,6 +213,20 @@ def markdown(
         rows.append([c.label, _f(1e3 * n["settlement_left_final"]), _f(1e3 * n["settlement_right_final"]),
                      _f(n.get("wall_time", math.nan))])  # fmt: skip
     lines += _table(["run", "left [mm]", "right [mm]", "load-phase wall time [s]"], rows) + [""]
+
+    lines += ["## Deflection shape after the last cycle (thesis figures 29-30)", ""]
+    rows = []
+    for c in all_cases:
+        n = case_numbers(c)
+        rows.append([c.label] + [_f(1e3 * n[f"{q}_{tag}_last"], 3) for tag in ("min", "max")
+                                 for q in ("w_centre_rise", "w_end_rise", "tilt")]
+                    + ["yes" if n["is_w_max_last"] else "no"])  # fmt: skip
+    header = ["run", "centre rise at min [mm]", "end rise at min [mm]", "tilt at min [mm]",
+              "centre rise at max [mm]", "end rise at max [mm]", "tilt at max [mm]", "W at max"]  # fmt: skip
+    lines += _table(header, rows)
+    lines += ["", "Rises: centre (midway between the railheads) and mean of the end stations above the mean "
+              "railhead height of the bottom profile; W when both are positive (the thesis: a W after "
+              "consolidation, more pronounced at peak load). Tilt: right minus left railhead height.", ""]  # fmt: skip
 
     lines += ["## Numerical health (docs/health.md)", ""]
     rows = []

@@ -17,6 +17,7 @@ from ..io.checkpoint import save_checkpoint
 from ..io.timeseries import append_rows, truncate_rows, write_static, write_summary
 from .measure import sleeper_kinetic, sleeper_sample
 from .placement import CYCLIC, attach, load_upstream
+from .profile_shape import w_shape
 from .protocol import Job
 from .sleeper_engine import rebuild_coupled, set_signal
 from .sleeper_state import model_from_extra, model_to_extra
@@ -154,6 +155,10 @@ def cyclic_load(
         wall_time=sum(job.stage_wall.values()),
         wall_time_this_call=time.time() - t0_wall,
     )
+    if is_max.any():  # the W shape at the last peak (scene.profile_shape)
+        rx = 0.5 * cfg.sleeper.length - cfg.placement.railhead_offset
+        shape = w_shape(res["deflection_x"], res["deflection_z"][np.flatnonzero(is_max)[-1]], -rx, rx)
+        summary |= dict(w_centre_rise_at_last_max=shape["centre_rise"], w_end_rise_at_last_max=shape["end_rise"])
     summary["health"] = job.health() | dict(force_balance_error=summary["force_balance_offset_at_max"])
     save_checkpoint(run_dir / S.CHECKPOINT_FILE, job.scene, config_json, "load", "done",
                     extra=job.extra | model_to_extra(job.model))  # fmt: skip

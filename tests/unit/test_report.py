@@ -85,6 +85,10 @@ def test_summary_tables_put_our_numbers_next_to_the_thesis(quick_report):
     run = result["runs"]["bed 2, 40 kN"]
     assert run["contacts_max_last"] == 70 and run["contacts_min_last"] == 30
     assert run["force_applied_peak"] == pytest.approx(2 * 40e3 + 730.0)
+    # the fakes bend a Gaussian dip at each railhead: a W at peak load, 0.2 mm deep
+    assert run["is_w_max_last"] == 1.0 and 0.1e-3 < run["w_centre_rise_max_last"] < 0.2e-3
+    assert 0.1e-3 < run["w_end_rise_max_last"] < 0.2e-3 and abs(run["tilt_max_last"]) < 1e-12
+    assert "## Deflection shape after the last cycle" in md
     stats = result["bed_statistics"]["bed_porosity"]
     assert stats["n"] == 2 and stats["ci95_low"] < stats["mean"] < stats["ci95_high"]
 

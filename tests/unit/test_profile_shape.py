@@ -1,0 +1,45 @@
+"""W-shape numbers of a sleeper bottom profile against profiles whose rises are known exactly."""
+
+import numpy as np
+import pytest
+
+from sleeperstudy.scene.profile_shape import w_shape
+
+HALF, RAIL = 1.3, 0.75  # thesis sleeper half length and railhead x [m]
+
+
+def _piecewise(z_end, z_rail_left, z_centre, z_rail_right, n=31):
+    """Linear between the ends, the railheads and the centre: interpolation is exact there."""
+    knots_x = [-HALF, -RAIL, 0.0, RAIL, HALF]
+    knots_z = [z_end, z_rail_left, z_centre, z_rail_right, z_end]
+    x = np.unique(np.concatenate([np.linspace(-HALF, HALF, n), knots_x]))
+    return x, np.interp(x, knots_x, knots_z)
+
+
+def test_a_w_profile_gives_the_rises_of_its_construction():
+    x, z = _piecewise(z_end=0.5e-3, z_rail_left=-1.0e-3, z_centre=0.2e-3, z_rail_right=-1.4e-3)
+    s = w_shape(x, z, -RAIL, RAIL)
+    # railhead mean -1.2 mm: centre 1.4 mm and ends 1.7 mm above it, right railhead 0.4 mm lower
+    assert s["centre_rise"] == pytest.approx(1.4e-3, abs=1e-12)
+    assert s["end_rise"] == pytest.approx(1.7e-3, abs=1e-12)
+    assert s["tilt"] == pytest.approx(-0.4e-3, abs=1e-12)
+    assert s["is_w"]
+
+
+def test_a_centre_bound_sag_is_not_a_w():
+    x, z = _piecewise(z_end=0.5e-3, z_rail_left=-1.0e-3, z_centre=-2.0e-3, z_rail_right=-1.0e-3)
+    s = w_shape(x, z, -RAIL, RAIL)
+    assert s["centre_rise"] == pytest.approx(-1.0e-3, abs=1e-12) and not s["is_w"]
+
+
+def test_a_rigid_tilted_sleeper_has_no_rise():
+    x = np.linspace(-HALF, HALF, 31)
+    z = 0.3 + 1e-3 * x  # straight: centre on the railheads' chord, ends balance each other
+    s = w_shape(x, z, -RAIL, RAIL)
+    assert abs(s["centre_rise"]) < 1e-15 and abs(s["end_rise"]) < 1e-15
+    assert s["tilt"] == pytest.approx(1.5e-3, rel=1e-12) and not s["is_w"]
+
+
+def test_a_missing_profile_gives_nan_not_a_shape():
+    s = w_shape(np.zeros(0), np.zeros(0), -RAIL, RAIL)
+    assert np.isnan(s["centre_rise"]) and not s["is_w"]
