@@ -154,6 +154,7 @@ def cyclic_load(
         steps=int(job.scene.step[0]),
         wall_time=sum(job.stage_wall.values()),
         wall_time_this_call=time.time() - t0_wall,
+        stages=job.stage_rows(n for n, _ in stages),
     )
     if is_max.any():  # the W shape at the last peak (scene.profile_shape)
         rx = 0.5 * cfg.sleeper.length - cfg.placement.railhead_offset

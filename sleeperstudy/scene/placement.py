@@ -144,15 +144,7 @@ def place_sleeper(cfg: RunConfig, run_dir: Path, bed_dir: Path, progress=None, c
         simulated_time=job.scene.time,
         wall_time=sum(job.stage_wall.values()),
         wall_time_this_call=time.time() - t0,
-        stages=[
-            dict(
-                name=n,
-                wall_time=job.stage_wall.get(n, 0.0),
-                steps=job.stage_steps.get(n, 0),
-                simulated_time=job.stage_sim.get(n, 0.0),
-            )
-            for n, _ in stages
-        ],  # fmt: skip
+        stages=job.stage_rows(n for n, _ in stages),
     )
     save_checkpoint(run_dir / S.CHECKPOINT_FILE, job.scene, config_json, "placement", "done",
                     extra=job.extra | model_to_extra(model))  # fmt: skip

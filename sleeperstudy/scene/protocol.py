@@ -173,6 +173,11 @@ class Job:
         for k in ("t_end", "t_start", "next_sample", "e_start", "wall_before", "steps_before"):
             ctl.pop(k, None)
 
+    def stage_rows(self, names) -> list[dict]:
+        """Wall time, steps and simulated time of each named stage (for a phase summary)."""
+        return [dict(name=n, wall_time=self.stage_wall.get(n, 0.0), steps=self.stage_steps.get(n, 0),
+                     simulated_time=self.stage_sim.get(n, 0.0)) for n in names]  # fmt: skip
+
     def health(self) -> dict:
         """Numerical health of the phase so far: time step and the body limiting it, energy
         balance per stage and overall, largest overlap ratio."""
