@@ -119,3 +119,23 @@ def test_every_phase_reports_its_numerical_health_and_closes_its_energy_balance(
         assert e["loads"] > 0 and e["damping"] > 0 and e["slip"] > 0
         assert abs(e["relative_error"]) < 0.01, e  # issue 7: closes within 1 %
     assert abs(summary["health"]["force_balance_error"]) < 0.02
+
+
+def test_load_summary_accounts_for_its_stages_and_the_profile_shape(store):
+    _, runs = store
+    cfg, summary, run_dir = runs[8e3]
+    stages = {row["name"]: row for row in summary["stages"]}
+    assert set(stages) == {"start-loading", "cyclic"}
+    # the cyclic stage simulates exactly the cycles, in steps of the run's time step
+    cyclic = stages["cyclic"]
+    assert cyclic["simulated_time"] == pytest.approx(cfg.loading.cycles / cfg.loading.frequency, rel=1e-3)
+    assert cyclic["steps"] == pytest.approx(cyclic["simulated_time"] / summary["health"]["dt"], rel=0.05)
+    assert summary["wall_time"] == pytest.approx(sum(row["wall_time"] for row in summary["stages"]))
+    # the W-shape numbers are the shape of the stored profile at the last peak
+    from sleeperstudy.scene.profile_shape import w_shape
+
+    r = read_results(run_dir)
+    rx = 0.5 * cfg.sleeper.length - cfg.placement.railhead_offset
+    shape = w_shape(r["deflection_x"], r["deflection_z"][-2], -rx, rx)
+    assert summary["w_centre_rise_at_last_max"] == pytest.approx(shape["centre_rise"], abs=1e-12)
+    assert summary["w_end_rise_at_last_max"] == pytest.approx(shape["end_rise"], abs=1e-12)
