@@ -4,7 +4,7 @@ A flexible sleeper loaded at its two railheads bends into a W: the railheads low
 centre and both ends higher. From one profile z(x) (bottom height per station):
 
 - ``centre_rise`` = z(centre) - z(railheads): > 0 when the centre stands above the railheads
-  (< 0: centre-bound, the sleeper sags in the middle);
+  (< 0: the middle sags below the railheads, a U: the sleeper rests on its rail seats);
 - ``end_rise`` = mean z of the two end stations - z(railheads): > 0 when the ends lift;
 - ``tilt`` = z(right railhead) - z(left railhead) (the slope the thesis sees along the sleeper);
 - ``is_w``: both rises > 0.

@@ -26,7 +26,7 @@ def test_a_w_profile_gives_the_rises_of_its_construction():
     assert s["is_w"]
 
 
-def test_a_centre_bound_sag_is_not_a_w():
+def test_a_middle_sagging_below_the_railheads_is_not_a_w():
     x, z = _piecewise(z_end=0.5e-3, z_rail_left=-1.0e-3, z_centre=-2.0e-3, z_rail_right=-1.0e-3)
     s = w_shape(x, z, -RAIL, RAIL)
     assert s["centre_rise"] == pytest.approx(-1.0e-3, abs=1e-12) and not s["is_w"]
