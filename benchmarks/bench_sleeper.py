@@ -23,9 +23,9 @@ import numpy as np
 
 from sleeperstudy.dem._jit import set_threads
 from sleeperstudy.scene import engine
-from sleeperstudy.scene.calibrate import cantilever_mesh, static_cantilever
-from sleeperstudy.scene.sleeper import prism_mesh, station_nodes
-from sleeperstudy.scene.sleeper_engine import (
+from sleeperstudy.sleeper.calibrate import cantilever_mesh, static_cantilever
+from sleeperstudy.sleeper.mesh import prism_mesh, station_nodes
+from sleeperstudy.sleeper.model import (
     CLAMPED,
     add_sleeper,
     dynamic_cantilever,
@@ -120,7 +120,7 @@ def _seat(base, sleeper_mesh, percentile=80.0):
 def _stage_times(scene, model, n=400) -> dict:
     """Wall time of the sleeper's own per-step stages on a resting state (not the bed's)."""
     from sleeperstudy.dem.advance_sleeper import sleeper_internal
-    from sleeperstudy.dem.pfm_contacts import sleeper_contacts
+    from sleeperstudy.dem.contact.sleeper import sleeper_contacts
 
     b, sp, sc = copy.deepcopy(scene.bodies), copy.deepcopy(scene.spheres), copy.deepcopy(model.contacts)
     out = {}

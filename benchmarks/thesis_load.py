@@ -17,7 +17,7 @@ import h5py
 import numpy as np
 
 from sleeperstudy.io.results import read_results
-from sleeperstudy.scene.profile_shape import w_shape
+from sleeperstudy.sleeper.profile_shape import w_shape
 
 THESIS = dict(contacts_min=30, contacts_max=70, force_balance_percent=4.06, target_wall_min=45.0)
 

@@ -21,7 +21,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from sleeperstudy.pipeline import RESULT_KEYS
+from sleeperstudy.io.schema import RESULT_KEYS
 
 
 def _log(phase: str, run_dir: Path) -> int:

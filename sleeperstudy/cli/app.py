@@ -30,7 +30,7 @@ def demo(
     """Drop thesis clumps into a small box and record energy, contacts and wall forces."""
     with clean_errors():
         from ..dem._jit import set_threads
-        from ..scene.demo import run_demo
+        from ..tools.demo import run_demo
 
         set_threads(threads)
         res = run_demo(out, clumps=clumps, duration=duration, seed=seed)
@@ -55,7 +55,7 @@ def bench(
 ):
     """Sphere-steps per second of a dense settled bed (thesis clumps, E 30 GPa, mu 0.45)."""
     with clean_errors():
-        from ..scene.bench import run_bench
+        from ..tools.bench import run_bench
 
         counts = [int(t) for t in threads.split(",") if t.strip()]
         res = run_bench(

@@ -32,7 +32,7 @@ def calibrate_command(
     """Calibrate rho_node and E_node three ways: analytic, static solve, dynamic cantilever
     (3x the sleeper length, clamped, ``force`` at the tip), against Euler-Bernoulli."""
     with clean_errors():
-        from ..scene.calibrate import calibrate
+        from ..sleeper.calibrate import calibrate
 
         if min(target_mass, e_real, width, height, length, node_radius, force) <= 0:
             raise ValueError("target mass, E_real, width, height, length, node radius and force must be > 0")

@@ -63,7 +63,7 @@ class _TeeProgress(Progress):
 def run_phase(phase: str, cfg, store_root: Path, quiet: bool = False) -> tuple[dict, str]:
     """Run ``phase`` of ``cfg`` (and any missing upstream phase) in the store; returns
     (summary, run key)."""
-    from ..pipeline import run_bed, run_load, run_placement
+    from ..protocols import run_bed, run_load, run_placement
     from ..study.graph import RunNode, run_id
     from ..study.store import ProgressWriter, RunStore
 

@@ -24,8 +24,8 @@ def _source_keyed_cache_dir() -> None:
         return
     here = Path(__file__).resolve().parent
     digest = hashlib.sha256()
-    for f in sorted(here.glob("*.py")):
-        digest.update(f.name.encode())
+    for f in sorted(here.rglob("*.py")):  # subpackages too: a callee may live in any of them
+        digest.update(f.relative_to(here).as_posix().encode())
         digest.update(f.read_bytes())
     base = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "sleeperstudy" / "numba"
     target = base / digest.hexdigest()[:16]

@@ -5,9 +5,9 @@ clumps, walls). Other loops (sleeper only, coupled) reuse the same stage kernels
 """
 
 from ._jit import jit
+from .contact.pairs import pair_forces, pair_forces_serial
+from .contact.sphere_totals import sphere_forces, sphere_forces_serial
 from .integrate import integrate_bodies, integrate_bodies_serial
-from .pair_forces import pair_forces, pair_forces_serial
-from .sphere_forces import sphere_forces, sphere_forces_serial
 from .state import NONFINITE, OK, OVERLAP, P_DT, P_MAX_OVERLAP, P_SKIN, P_V_LIMIT, REBUILD, SPEED
 from .walls import move_walls, sum_wall_forces
 

@@ -10,11 +10,11 @@ import math
 
 from ._jit import jit
 from .advance import check_step
+from .contact.pairs import pair_forces
+from .contact.sleeper import node_displacement2, sleeper_contacts
+from .contact.sphere_totals import sphere_forces
 from .integrate import integrate_bodies
-from .pair_forces import pair_forces
-from .pfm_contacts import node_displacement2, sleeper_contacts
-from .pfm_links import gather_range, link_range, load_signal
-from .sphere_forces import sphere_forces
+from .links import gather_range, link_range, load_signal
 from .state import OK, P_DAMPING, P_DT, P_E_LOADS, P_GX, P_GY, P_GZ, REBUILD
 from .walls import move_walls, sum_wall_forces
 

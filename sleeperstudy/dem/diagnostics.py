@@ -3,7 +3,7 @@
 import numpy as np
 
 from ._jit import auto, prange
-from .contact_law import linear_stiffness
+from .contact.law import linear_stiffness
 from .state import M_E, M_NU
 
 

@@ -8,9 +8,9 @@ the ledger slots of the parameter record (dem.state P_E_*).
 import math
 
 from ._jit import jit
-from .contact_law import linear_stiffness
-from .pfm_contacts import MAXC, WALL_LIKE, X_E, X_MODE, X_NU, X_RADIUS
-from .pfm_links import BROKEN, COHESION_LOST
+from .contact.law import linear_stiffness
+from .contact.sleeper import MAXC, WALL_LIKE, X_E, X_MODE, X_NU, X_RADIUS
+from .links import BROKEN, COHESION_LOST
 from .state import M_E, M_NU
 
 

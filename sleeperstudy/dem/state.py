@@ -6,6 +6,7 @@ body are contiguous: body b owns spheres ``first_sphere[b]:first_sphere[b+1]``.
 """
 
 from collections import namedtuple
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -113,3 +114,26 @@ def empty_pairs(ns: int, cap: int) -> Pairs:
         tstart=np.zeros(ns + 1, np.int64),
         tpair=np.zeros(cap, np.int64),
     )
+
+
+@dataclass
+class Scene:
+    """Everything that evolves, plus the fixed tables; exactly what a checkpoint holds."""
+
+    bodies: Bodies
+    spheres: Spheres
+    walls: Walls
+    pairs: Pairs
+    mats: np.ndarray  # (nm, 4) E [Pa], nu [-], mu [-], rho [kg/m3]
+    params: np.ndarray  # (N_PARAMS,) see dem.state.P_*
+    clock: np.ndarray = field(default_factory=lambda: np.zeros(1))  # [s]
+    step: np.ndarray = field(default_factory=lambda: np.zeros(1, np.int64))
+    # time-step bookkeeping: safety factor, fixed dt (0 = automatic), critical dt, limiting body
+    dt_info: np.ndarray = field(default_factory=lambda: np.array([0.7, 0.0, np.inf, -1.0]))
+    rebuilds: np.ndarray = field(default_factory=lambda: np.zeros(1, np.int64))
+    # largest overlap / radius seen since the last reset (health report)
+    peak_overlap: np.ndarray = field(default_factory=lambda: np.zeros(1))
+
+    @property
+    def time(self) -> float:
+        return float(self.clock[0])

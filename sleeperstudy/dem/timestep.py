@@ -13,7 +13,7 @@ import math
 import numpy as np
 
 from ._jit import auto, jit, prange
-from .contact_law import linear_stiffness
+from .contact.law import linear_stiffness
 from .state import M_E, M_NU
 
 

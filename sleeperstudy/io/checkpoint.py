@@ -14,7 +14,7 @@ import h5py
 import numpy as np
 
 from .. import __version__
-from ..dem.state import N_PARAMS, Bodies, Pairs, Spheres, Walls
+from ..dem.state import N_PARAMS, Bodies, Pairs, Scene, Spheres, Walls
 from . import schema as S
 
 
@@ -32,7 +32,7 @@ def _read_tuple(group: h5py.Group, cls):
 
 
 def save_checkpoint(path: Path, scene, config_json: str, phase: str, stage: str, rng_state=None, extra=None) -> None:
-    """Write ``scene`` (an engine.Scene) and metadata to ``path`` atomically.
+    """Write ``scene`` (a dem.state.Scene) and metadata to ``path`` atomically.
 
     extra: {group: {name: array}} for subsystems that keep their own state.
     """
@@ -74,8 +74,6 @@ def _padded_params(p: np.ndarray) -> np.ndarray:
 
 def load_checkpoint(path: Path):
     """Return (scene, meta) where meta has config_json, phase, stage, rng_state, extra."""
-    from ..scene.engine import Scene
-
     path = Path(path)
     if not path.exists():
         raise CheckpointError(f"checkpoint: {path} does not exist")

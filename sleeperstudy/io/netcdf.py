@@ -27,7 +27,7 @@ import numpy as np
 import xarray as xr
 
 from ..config.models import RunConfig
-from ..pipeline import RESULT_KEYS
+from .schema import RESULT_KEYS
 
 LEVELS = ("min", "max")
 _COORD_ATTRS = {
@@ -138,7 +138,7 @@ def build_dataset(
         For the global attributes.
     """
     if read is None:
-        from ..pipeline import read_results as read
+        from .results import read_results as read
     keys: list[str] = []
     points: list[dict] = []
     for point, key in graph.loads:

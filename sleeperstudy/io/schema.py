@@ -45,3 +45,43 @@ STATIC = "static"
 
 CHECKPOINT_FILE = "checkpoint.h5"
 RESULT_FILE = "result.h5"
+
+
+# What read_results returns for each phase: name -> (dims, units, long_name)
+RESULT_KEYS = {
+    "bed": {
+        "mass": ((), "kg", "bed mass"),
+        "clumps": ((), "1", "clump count"),
+        "height": ((), "m", "bed height"),
+        "porosity": ((), "1", "porosity over the whole bed"),
+        "porosity_interior": ((), "1", "porosity in an interior sampling box"),
+        "coordination": ((), "1", "mean contacts per clump"),
+        "energy_balance_error": ((), "1", "energy balance residual of the bed phase / its largest term"),
+        "dt": ((), "s", "time step at the end of the bed phase"),
+        "peak_overlap_ratio": ((), "1", "largest overlap / radius in the bed phase"),
+    },
+    "load": {
+        "time": (("t",), "s", "time since the start of cyclic loading"),
+        "contacts": (("t",), "1", "sleeper-ballast contacts"),
+        "load_left": (("t",), "N", "left railhead force"),
+        "load_right": (("t",), "N", "right railhead force"),
+        "sleeper_kinetic": (("t",), "J", "sleeper kinetic energy"),
+        "sample_time": (("sample",), "s", "time of each load extreme"),
+        "sample_cycle": (("sample",), "1", "load cycle of each extreme"),
+        "sample_is_max": (("sample",), "1", "1 at a maximum, 0 at a minimum"),
+        "sample_contacts": (("sample",), "1", "sleeper-ballast contacts at each extreme"),
+        "deflection_x": (("x",), "m", "position along the sleeper"),
+        "deflection_z": (("sample", "x"), "m", "sleeper bottom height"),
+        "pressure_x": (("bin",), "m", "pressure bin centre"),
+        "pressure": (("sample", "bin"), "Pa", "contact pressure under the sleeper"),
+        "settlement_left": (("sample",), "m", "settlement under the left railhead"),
+        "settlement_right": (("sample",), "m", "settlement under the right railhead"),
+        "force_contacts": (("sample",), "N", "sum of vertical sleeper-ballast contact forces"),
+        "force_applied": (("sample",), "N", "railhead loads plus sleeper weight"),
+        "contact_area_fraction": (("sample",), "1", "fraction of the bottom face in contact"),
+        "wall_time": ((), "s", "wall time of the load phase"),
+        "energy_balance_error": ((), "1", "energy balance residual of the load phase / its largest term"),
+        "dt": ((), "s", "time step at the end of the load phase"),
+        "peak_overlap_ratio": ((), "1", "largest overlap / radius in the load phase"),
+    },
+}

@@ -1,5 +1,5 @@
 """Errors, recommendation and bed-count statistics of ``sleeperstudy convergence`` (definitions
-in :mod:`sleeperstudy.convergence`).
+in :mod:`sleeperstudy.convergence.study`).
 """
 
 from __future__ import annotations

@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from ..scene.profile_shape import w_shape
+from ..sleeper.profile_shape import w_shape
 from .cases import Case, extremes, station_axis
 
 # Thesis table 7 (bed mass [kg], height [mm], clumps [-], porosity [-])

@@ -20,9 +20,9 @@ from __future__ import annotations
 
 import dataclasses
 
+from ..dem.contact.pairs import pair_forces
+from ..dem.contact.sphere_totals import sphere_forces
 from ..dem.energy import link_energy, sleeper_contact_energy
-from ..dem.pair_forces import pair_forces
-from ..dem.sphere_forces import sphere_forces
 from ..dem.state import P_DT, P_E_DAMP, P_E_LOADS, P_E_SLIP, P_E_VISC, P_E_WALLS
 from . import engine
 

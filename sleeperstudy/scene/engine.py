@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import math
 import warnings
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -31,10 +31,7 @@ from ..dem.state import (
     P_XI,
     REBUILD,
     SPEED,
-    Bodies,
-    Pairs,
-    Spheres,
-    Walls,
+    Scene,
     empty_pairs,
 )
 
@@ -45,29 +42,6 @@ class InstabilityError(RuntimeError):
 
 class StabilityWarning(UserWarning):
     """A fixed time step above the estimated stable limit (the run may become unstable)."""
-
-
-@dataclass
-class Scene:
-    """Everything that evolves, plus the fixed tables; exactly what a checkpoint holds."""
-
-    bodies: Bodies
-    spheres: Spheres
-    walls: Walls
-    pairs: Pairs
-    mats: np.ndarray  # (nm, 4) E [Pa], nu [-], mu [-], rho [kg/m3]
-    params: np.ndarray  # (N_PARAMS,) see dem.state.P_*
-    clock: np.ndarray = field(default_factory=lambda: np.zeros(1))  # [s]
-    step: np.ndarray = field(default_factory=lambda: np.zeros(1, np.int64))
-    # time-step bookkeeping: safety factor, fixed dt (0 = automatic), critical dt, limiting body
-    dt_info: np.ndarray = field(default_factory=lambda: np.array([0.7, 0.0, np.inf, -1.0]))
-    rebuilds: np.ndarray = field(default_factory=lambda: np.zeros(1, np.int64))
-    # largest overlap / radius seen since the last reset (health report)
-    peak_overlap: np.ndarray = field(default_factory=lambda: np.zeros(1))
-
-    @property
-    def time(self) -> float:
-        return float(self.clock[0])
 
 
 def make_params(damping=0.2, xi=0.0, gravity=(0.0, 0.0, -9.81), skin=0.002, max_overlap=0.3, v_limit=50.0):

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from ..config.models import RunConfig
-from ..pipeline import PHASES, phase_spec
+from ..config.phases import PHASES, phase_spec
 
 ID_LENGTH = 12
 UPSTREAM = {"bed": None, "placement": "bed", "load": "placement"}

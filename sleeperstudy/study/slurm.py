@@ -18,7 +18,7 @@ import shlex
 import sys
 from pathlib import Path
 
-from ..pipeline import PHASES
+from ..config.phases import PHASES
 from .graph import RunGraph
 from .store import RunStore
 

@@ -34,9 +34,9 @@ class RunFailed(RuntimeError):
 
 def default_runners() -> dict[str, Callable[..., dict]]:
     """The real phase functions of :mod:`sleeperstudy.pipeline`."""
-    from .. import pipeline
+    from .. import protocols
 
-    return {"bed": pipeline.run_bed, "placement": pipeline.run_placement, "load": pipeline.run_load}
+    return {"bed": protocols.run_bed, "placement": protocols.run_placement, "load": protocols.run_load}
 
 
 def limit_threads(threads: int | None, import_numba: bool) -> None:

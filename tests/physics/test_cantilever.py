@@ -12,7 +12,7 @@ import math
 import numpy as np
 import pytest
 
-from sleeperstudy.scene.calibrate import (
+from sleeperstudy.sleeper.calibrate import (
     analytic_modulus,
     cantilever_mesh,
     link_stiffness_values,
@@ -20,8 +20,8 @@ from sleeperstudy.scene.calibrate import (
     solve_static,
     static_cantilever,
 )
-from sleeperstudy.scene.sleeper import node_masses, station_nodes
-from sleeperstudy.scene.sleeper_engine import CLAMPED, dynamic_cantilever, run_sleeper_only, sleeper_only
+from sleeperstudy.sleeper.mesh import node_masses, station_nodes
+from sleeperstudy.sleeper.model import CLAMPED, dynamic_cantilever, run_sleeper_only, sleeper_only
 
 EI_REAL = 13.82e9 * 0.26 * 0.16**3 / 12.0
 TIP_EB = 2500.0 * 7.8**3 / (3.0 * EI_REAL)
@@ -134,7 +134,7 @@ def test_calibrate_command_stores_a_usable_result(tmp_path):
     from typer.testing import CliRunner
 
     from sleeperstudy.cli.calibrate import calibrate_command
-    from sleeperstudy.scene.calibrate import load_calibration
+    from sleeperstudy.sleeper.calibrate import load_calibration
 
     app = typer.Typer()
     app.command("calibrate")(calibrate_command)

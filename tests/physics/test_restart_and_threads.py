@@ -9,7 +9,7 @@ import numpy as np
 from sleeperstudy.dem._jit import set_threads
 from sleeperstudy.io.checkpoint import load_checkpoint, save_checkpoint
 from sleeperstudy.scene import engine
-from sleeperstudy.scene.demo import drop_scene
+from sleeperstudy.tools.demo import drop_scene
 
 FIELDS = ("pos", "vel", "quat", "angmom")
 

@@ -12,12 +12,12 @@ import numba
 import numpy as np
 import pytest
 
-from sleeperstudy.dem.contact_law import linear_stiffness
-from sleeperstudy.dem.pfm_contacts import sleeper_contacts
+from sleeperstudy.dem.contact.law import linear_stiffness
+from sleeperstudy.dem.contact.sleeper import sleeper_contacts
 from sleeperstudy.scene.assemble import make_bodies, make_spheres, make_walls
 from sleeperstudy.scene.engine import make_params, new_scene
-from sleeperstudy.scene.sleeper import from_triangles, prism_mesh
-from sleeperstudy.scene.sleeper_engine import CLAMPED, add_sleeper, rebuild_candidates
+from sleeperstudy.sleeper.mesh import from_triangles, prism_mesh
+from sleeperstudy.sleeper.model import CLAMPED, add_sleeper, rebuild_candidates
 
 R_S = 0.02
 R_N = 0.006

@@ -10,11 +10,11 @@ import numba
 import numpy as np
 import pytest
 
-from sleeperstudy.dem.pfm_contacts import sleeper_contacts
+from sleeperstudy.dem.contact.sleeper import sleeper_contacts
 from sleeperstudy.scene.assemble import box_walls, make_bodies, make_spheres, make_walls
 from sleeperstudy.scene.engine import make_params, new_scene
-from sleeperstudy.scene.sleeper import _topology, prism_mesh
-from sleeperstudy.scene.sleeper_engine import (
+from sleeperstudy.sleeper.mesh import _topology, prism_mesh
+from sleeperstudy.sleeper.model import (
     CLAMPED,
     add_sleeper,
     empty_contacts_like,
@@ -157,7 +157,7 @@ def test_checkpoint_round_trip_resumes_identically():
     """sleeper_arrays / sleeper_from_arrays: a restored model continues bit-identically."""
     import copy
 
-    from sleeperstudy.scene.sleeper_engine import sleeper_arrays, sleeper_from_arrays
+    from sleeperstudy.sleeper.model import sleeper_arrays, sleeper_from_arrays
 
     numba.set_num_threads(1)
     scene, model = _bed_with_sleeper(load=5000.0, gap=0.0)

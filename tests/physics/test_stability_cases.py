@@ -28,14 +28,14 @@ from sleeperstudy.io import schema as S
 from sleeperstudy.io.checkpoint import load_checkpoint
 from sleeperstudy.io.results import read_results
 from sleeperstudy.io.timeseries import read_group
-from sleeperstudy.scene.bed import build_rainfall, prepare_bed, stages_for
+from sleeperstudy.protocols.bed import build_rainfall, prepare_bed, stages_for
+from sleeperstudy.protocols.job import RESUME_FILE, Job
+from sleeperstudy.protocols.placement import load_upstream, place_over_bed, sleeper_mesh
 from sleeperstudy.scene.edit import set_material, spatial_sort
 from sleeperstudy.scene.engine import InstabilityError, StabilityWarning, refresh_dt
-from sleeperstudy.scene.measure import sleeper_kinetic
-from sleeperstudy.scene.placement import load_upstream, place_over_bed, sleeper_mesh
-from sleeperstudy.scene.protocol import RESUME_FILE, Job
-from sleeperstudy.scene.sleeper_engine import add_sleeper, rebuild_coupled, run_coupled
-from sleeperstudy.scene.sleeper_state import model_from_extra
+from sleeperstudy.sleeper.measure import sleeper_kinetic
+from sleeperstudy.sleeper.model import add_sleeper, rebuild_coupled, run_coupled
+from sleeperstudy.sleeper.persist import model_from_extra
 
 # the one-line instability report of scene.engine._instability_message
 MESSAGE = re.compile(

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 from scenes import spheres_scene
 
-from sleeperstudy.dem.contact_law import damping_ratio_from_restitution
+from sleeperstudy.dem.contact.law import damping_ratio_from_restitution
 from sleeperstudy.scene import engine
 
 R = 0.01

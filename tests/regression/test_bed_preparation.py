@@ -7,7 +7,7 @@ import pytest
 from phase_configs import tiny_config
 
 from sleeperstudy.io.checkpoint import load_checkpoint
-from sleeperstudy.scene.bed import clump_count, prepare_bed, template_for
+from sleeperstudy.protocols.bed import clump_count, prepare_bed, template_for
 from sleeperstudy.scene.bed_stats import porosity
 
 

@@ -21,12 +21,13 @@ import xarray as xr
 from phase_configs import tiny_config
 from typer.testing import CliRunner
 
-from sleeperstudy import pipeline
+from sleeperstudy import protocols
 from sleeperstudy.cli.app import app
 from sleeperstudy.config.models import RunConfig, preset
-from sleeperstudy.convergence import run_convergence
-from sleeperstudy.convergence_store import chain_keys
+from sleeperstudy.convergence.runs import chain_keys
+from sleeperstudy.convergence.study import run_convergence
 from sleeperstudy.io.checkpoint import load_checkpoint
+from sleeperstudy.io.results import read_results
 from sleeperstudy.io.timeseries import read_group
 from sleeperstudy.report.convergence import write_report
 
@@ -118,7 +119,7 @@ def test_mesh_error_falls_monotonically_on_one_placed_ballast_state(remesh_table
     assert result["floor"]["remesh"]["errors"]["worst_rel"] < 0.05 * rows[-2]["errors"]["worst_rel"]
     # each level really ran its own mesh (same sleeper mass): the profile has its stations
     for r in rows:
-        res = pipeline.read_results(store / r["runs"]["load"])
+        res = read_results(store / r["runs"]["load"])
         assert res["deflection_x"].size == r["level"]
 
 
@@ -169,7 +170,7 @@ def test_load_knobs_run_from_the_base_placed_state_with_their_own_numerics(table
     r04 = next(r for r in _rows(result, "skin") if r["level"] == 0.4)
     scene, _ = load_checkpoint(store / r04["runs"]["load"] / "checkpoint.h5")
     from sleeperstudy.dem.state import P_SKIN
-    from sleeperstudy.scene.bed import template_for
+    from sleeperstudy.protocols.bed import template_for
 
     assert scene.params[P_SKIN] == pytest.approx(0.4 * float(template_for(base).radii.min()))
 
@@ -238,14 +239,14 @@ def test_failed_level_is_reported_not_raised(table, monkeypatch, tmp_path):
     from sleeperstudy.scene.engine import InstabilityError
 
     store, base, _ = table
-    real = pipeline.run_load
+    real = protocols.run_load
 
     def unstable(cfg, run_dir, placed_dir, progress=None):
         if cfg.numerics.dt_safety == 0.3:
             raise InstabilityError("unstable run at step 7: overlap beyond max_overlap")
         return real(cfg, run_dir, placed_dir, progress=progress)
 
-    monkeypatch.setattr(pipeline, "run_load", unstable)
+    monkeypatch.setattr(protocols, "run_load", unstable)
     result = run_convergence(base, ["dt_safety"], {"dt_safety": [0.3, 0.05]}, store)
     bad = _rows(result, "dt_safety")[0]
     assert bad["status"] == "failed" and "overlap" in bad["error"]

@@ -10,7 +10,7 @@ from phase_configs import tiny_config
 from sleeperstudy.cli.phase_cmds import run_phase
 from sleeperstudy.io.checkpoint import load_checkpoint
 from sleeperstudy.io.results import read_results
-from sleeperstudy.scene.loading import cyclic_load
+from sleeperstudy.protocols.loading import cyclic_load
 from sleeperstudy.study.graph import run_id
 
 
@@ -132,7 +132,7 @@ def test_load_summary_accounts_for_its_stages_and_the_profile_shape(store):
     assert cyclic["steps"] == pytest.approx(cyclic["simulated_time"] / summary["health"]["dt"], rel=0.05)
     assert summary["wall_time"] == pytest.approx(sum(row["wall_time"] for row in summary["stages"]))
     # the W-shape numbers are the shape of the stored profile at the last peak
-    from sleeperstudy.scene.profile_shape import w_shape
+    from sleeperstudy.sleeper.profile_shape import w_shape
 
     r = read_results(run_dir)
     rx = 0.5 * cfg.sleeper.length - cfg.placement.railhead_offset

@@ -7,7 +7,6 @@ skipped until ``sleeperstudy/scene/{bed,placement,loading}.py`` exist.
 
 from __future__ import annotations
 
-import importlib.util
 from pathlib import Path
 
 import pytest
@@ -47,15 +46,7 @@ def test_expansion_is_deterministic():
     assert list(a.nodes) == list(b.nodes)
 
 
-_PHASES = [f"sleeperstudy.scene.{m}" for m in ("bed", "placement", "loading")]
-
-
 @pytest.mark.slow
-@pytest.mark.skipif(
-    any(importlib.util.find_spec(m) is None for m in _PHASES)
-    or importlib.util.find_spec("sleeperstudy.io.results") is None,
-    reason="the physics phases (sleeperstudy/scene/bed.py, placement.py, loading.py, io/results.py) do not exist yet",
-)
 def test_real_small_preset_end_to_end(tmp_path):
     """1 bed, 2 loads of 1 cycle on the small preset: run, rerun skips, NetCDF round trip, every figure."""
     from sleeperstudy.io.netcdf import build_dataset, roundtrip_problems

@@ -10,7 +10,7 @@ import pytest
 from scipy import stats
 
 from sleeperstudy.config.models import preset
-from sleeperstudy.convergence import KNOBS, ConvergenceError, parse_levels, plan, sleeper_for_stations
+from sleeperstudy.convergence.study import KNOBS, ConvergenceError, parse_levels, plan, sleeper_for_stations
 from sleeperstudy.report.convergence import pareto_front
 from sleeperstudy.report.convergence_metrics import (
     bed_count_table,
@@ -194,8 +194,8 @@ def test_out_of_range_level_names_the_field():
 
 
 def test_stations_levels_keep_the_sleeper_mass_and_bending_stiffness():
-    from sleeperstudy.scene.calibrate import static_cantilever
-    from sleeperstudy.scene.sleeper import node_masses, prism_mesh
+    from sleeperstudy.sleeper.calibrate import static_cantilever
+    from sleeperstudy.sleeper.mesh import node_masses, prism_mesh
 
     base = preset("small")
     s = base.sleeper

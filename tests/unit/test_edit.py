@@ -5,8 +5,8 @@ import copy
 import numpy as np
 
 from sleeperstudy.scene import engine
-from sleeperstudy.scene.demo import drop_scene
 from sleeperstudy.scene.edit import remove_bodies, spatial_sort
+from sleeperstudy.tools.demo import drop_scene
 
 
 def _settled():

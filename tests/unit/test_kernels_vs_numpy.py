@@ -5,10 +5,10 @@ import pytest
 from scenes import spheres_scene
 
 from sleeperstudy.dem import neighbours
-from sleeperstudy.dem.contact_law import linear_stiffness
+from sleeperstudy.dem.contact.law import linear_stiffness
+from sleeperstudy.dem.contact.pairs import pair_forces, pair_forces_serial
+from sleeperstudy.dem.contact.sphere_totals import sphere_forces, sphere_forces_serial
 from sleeperstudy.dem.integrate import integrate_bodies, integrate_bodies_serial
-from sleeperstudy.dem.pair_forces import pair_forces, pair_forces_serial
-from sleeperstudy.dem.sphere_forces import sphere_forces, sphere_forces_serial
 from sleeperstudy.dem.state import P_DT
 from sleeperstudy.scene import engine
 

@@ -18,7 +18,7 @@ import study_fakes  # noqa: E402
 
 from sleeperstudy.config.study import load_study, parse_study  # noqa: E402
 from sleeperstudy.io.netcdf import build_dataset, roundtrip_problems, write_netcdf  # noqa: E402
-from sleeperstudy.pipeline import RESULT_KEYS  # noqa: E402
+from sleeperstudy.io.schema import RESULT_KEYS  # noqa: E402
 from sleeperstudy.study.executors import run_local  # noqa: E402
 from sleeperstudy.study.graph import build_graph  # noqa: E402
 from sleeperstudy.study.store import RunStore  # noqa: E402

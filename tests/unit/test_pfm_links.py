@@ -3,17 +3,10 @@
 import numpy as np
 import pytest
 
-from sleeperstudy.dem.pfm_links import (
-    BROKEN,
-    COHESION_LOST,
-    link_forces,
-    load_signal,
-    make_links,
-    rotation_vector,
-)
+from sleeperstudy.dem.links import BROKEN, COHESION_LOST, link_forces, load_signal, make_links, rotation_vector
 from sleeperstudy.scene.assemble import make_bodies
-from sleeperstudy.scene.calibrate import link_blocks, link_stiffness_values, network_stiffness
-from sleeperstudy.scene.sleeper import node_masses, prism_mesh
+from sleeperstudy.sleeper.calibrate import link_blocks, link_stiffness_values, network_stiffness
+from sleeperstudy.sleeper.mesh import node_masses, prism_mesh
 
 
 def _quat_from_rotvec(v):

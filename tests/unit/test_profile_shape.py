@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from sleeperstudy.scene.profile_shape import w_shape
+from sleeperstudy.sleeper.profile_shape import w_shape
 
 HALF, RAIL = 1.3, 0.75  # thesis sleeper half length and railhead x [m]
 

@@ -5,9 +5,9 @@ import pytest
 
 from sleeperstudy.scene.assemble import make_bodies, make_spheres, make_walls
 from sleeperstudy.scene.engine import make_params, new_scene
-from sleeperstudy.scene.remesh import interpolate_nodes, quat_to_rotvec, remesh_sleeper, rotvec_to_quat
-from sleeperstudy.scene.sleeper import node_masses, prism_mesh, railhead_shares
-from sleeperstudy.scene.sleeper_engine import BLOCK_Y, add_sleeper, railhead_loads
+from sleeperstudy.sleeper.mesh import node_masses, prism_mesh, railhead_shares
+from sleeperstudy.sleeper.model import BLOCK_Y, add_sleeper, railhead_loads
+from sleeperstudy.sleeper.remesh import interpolate_nodes, quat_to_rotvec, remesh_sleeper, rotvec_to_quat
 
 OFFSET = np.array([0.1, 0.0, 0.5])
 

@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 from sleeperstudy.config.models import preset
-from sleeperstudy.scene import protocol
+from sleeperstudy.protocols import job as protocol
+from sleeperstudy.protocols.job import Job, same_phase_config
 from sleeperstudy.scene.assemble import make_bodies, make_spheres, make_walls
 from sleeperstudy.scene.engine import make_params, new_scene
-from sleeperstudy.scene.protocol import Job, same_phase_config
 
 
 def _json(cfg) -> str:

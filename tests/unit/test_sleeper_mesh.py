@@ -1,9 +1,9 @@
-"""scene.sleeper / scene.sleeper_io: generated and imported PFM meshes, mass rule."""
+"""sleeper.mesh / sleeper.mesh_io: generated and imported PFM meshes, mass rule."""
 
 import numpy as np
 import pytest
 
-from sleeperstudy.scene.sleeper import (
+from sleeperstudy.sleeper.mesh import (
     MeshError,
     density_for_mass,
     from_triangles,
@@ -11,10 +11,9 @@ from sleeperstudy.scene.sleeper import (
     prism_mesh,
     railhead_nodes,
     railhead_shares,
-    read_mesh,
     station_nodes,
 )
-from sleeperstudy.scene.sleeper_io import write_medit, write_msh22
+from sleeperstudy.sleeper.mesh_io import read_mesh, write_medit, write_msh22
 
 
 def test_thesis_mesh_counts_and_mass():

@@ -3,9 +3,9 @@
 import numpy as np
 
 from sleeperstudy.config.models import RunConfig, preset
-from sleeperstudy.pipeline import ADDED_FIELDS, phase_spec
+from sleeperstudy.config.phases import ADDED_FIELDS, phase_spec
+from sleeperstudy.protocols.bed import above_trim
 from sleeperstudy.scene.assemble import make_bodies, make_spheres, make_walls
-from sleeperstudy.scene.bed import above_trim
 from sleeperstudy.scene.engine import make_params, new_scene
 from sleeperstudy.study.graph import run_id
 

@@ -75,7 +75,7 @@ def test_export_run_follows_the_upstream_chain(tmp_path):
 
 def test_export_reads_a_real_checkpoint(tmp_path):
     """A checkpoint written by the lead's ``save_checkpoint`` (via the tiny demo scene)."""
-    demo = pytest.importorskip("sleeperstudy.scene.demo")
+    demo = pytest.importorskip("sleeperstudy.tools.demo")
     demo.run_demo(tmp_path / "demo.h5", clumps=5, duration=0.002, seed=0)
     run = tmp_path / "bed-x"
     run.mkdir()

@@ -18,22 +18,14 @@ import numpy as np
 
 from ..dem import timestep
 from ..dem.advance_sleeper import advance_coupled, advance_sleeper_only
+from ..dem.contact.sleeper import MAXC, MAXF, WALL_LIKE, SleeperContacts, clear_history, contact_kext, find_candidates
 from ..dem.integrate import update_omega
-from ..dem.pfm_contacts import (
-    MAXC,
-    MAXF,
-    WALL_LIKE,
-    SleeperContacts,
-    clear_history,
-    contact_kext,
-    find_candidates,
-)
-from ..dem.pfm_links import Links, Loads, make_links, no_loads
+from ..dem.links import Links, Loads, make_links, no_loads
 from ..dem.state import NONFINITE, P_DT, P_SKIN, SPEED, Bodies
-from .assemble import make_bodies, make_spheres
+from ..scene.assemble import make_bodies, make_spheres
+from ..scene.engine import InstabilityError, Scene, make_params, rebuild, run
 from .calibrate import CantileverResult, _profile, cantilever_mesh, network_stiffness
-from .engine import InstabilityError, Scene, make_params, rebuild, run
-from .sleeper import SleeperMesh, node_masses, railhead_shares, station_nodes
+from .mesh import SleeperMesh, node_masses, railhead_shares, station_nodes
 
 BLOCK_Y = 2  # bodies.blocked bit of the y translation
 CLAMPED = 1 | 2 | 4 | 8

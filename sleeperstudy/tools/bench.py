@@ -16,9 +16,9 @@ import numpy as np
 
 from ..dem._jit import set_threads
 from ..io.checkpoint import load_checkpoint, save_checkpoint
-from . import engine
+from ..scene import engine
+from ..scene.edit import spatial_sort
 from .demo import drop_scene
-from .edit import spatial_sort
 
 BENCH_E = 30e9
 BENCH_MU = 0.45
@@ -39,7 +39,7 @@ def build_bench_bed(clumps: int, seed: int = 0) -> engine.Scene:
 def _compile_times() -> tuple[float, float]:
     """Wall time of a tiny run in a fresh process with an empty numba cache, then again cached."""
     code = (
-        "import time;t=time.time();from sleeperstudy.scene.demo import drop_scene;"
+        "import time;t=time.time();from sleeperstudy.tools.demo import drop_scene;"
         "from sleeperstudy.scene import engine;s=drop_scene(20);engine.run(s,steps=20);"
         "from sleeperstudy.scene import engine as e;e.diagnose(s);print(time.time()-t)"
     )

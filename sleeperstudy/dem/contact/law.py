@@ -6,7 +6,7 @@ forces returned are those acting on i (j receives the opposite).
 
 import math
 
-from ._jit import jit
+from .._jit import jit
 
 
 @jit

@@ -25,7 +25,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from .sleeper import SleeperMesh, density_for_mass, node_masses, prism_mesh, station_nodes
+from .mesh import SleeperMesh, density_for_mass, node_masses, prism_mesh, station_nodes
 
 
 def _skew(n):
@@ -257,7 +257,7 @@ def calibrate(
     st = static_cantilever(trial.E_calibrated, E_real, width, height, length, stations, radius, nu, force, factor)
     dyn = None
     if dynamic:
-        from .sleeper_engine import dynamic_cantilever
+        from .model import dynamic_cantilever
 
         dyn = dynamic_cantilever(
             st.E_calibrated,

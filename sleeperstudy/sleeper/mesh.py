@@ -1,11 +1,11 @@
 """The PFM sleeper mesh: nodes, connections (beam links) and PFacets (PHYSICS.md sec. 4).
 
 A mesh is generated from parameters (:func:`prism_mesh`, the thesis's timber sleeper and the
-calibration cantilever) or imported from Gmsh (:func:`read_mesh`: MEDIT ``.mesh`` as the thesis
-did, and ``.msh`` ASCII versions 2.2 and 4.1). Imported vertices closer than a tolerance are
+calibration cantilever) or imported from Gmsh (``mesh_io.read_mesh``: MEDIT ``.mesh`` as the
+thesis did, and ``.msh`` ASCII versions 2.2 and 4.1). Imported vertices closer than a tolerance are
 merged; degenerate triangles, edges shared by more than two triangles, bow-tie vertices and
 vertices used by nothing raise :class:`MeshError` naming the offending items (never a silent
-drop). Gmsh readers live in :mod:`sleeperstudy.scene.sleeper_io`.
+drop). Gmsh readers live in :mod:`sleeperstudy.sleeper.mesh_io`.
 
 Mass (Yade's PFM rule, thesis sec. 3.3.2): each connection puts half its cylinder mass
 ``rho pi R^2 L / 2`` on each of its two nodes; nodes and PFacets carry none. Node inertia is
@@ -373,17 +373,3 @@ def station_nodes(mesh: SleeperMesh, tol: float = 1e-6) -> list[np.ndarray]:
             last = x[i]
         groups[-1].append(int(i))
     return [np.array(g, np.int64) for g in groups]
-
-
-def read_mesh(path, radius: float = 0.006, tol: float | None = None, drop_unused: bool = False) -> SleeperMesh:
-    """Import a Gmsh mesh: MEDIT ``.mesh`` or Gmsh ``.msh`` (ASCII 2.2 / 4.1), by extension."""
-    from .sleeper_io import read_medit, read_msh
-
-    p = str(path)
-    if p.lower().endswith(".mesh"):
-        v, tri, ed = read_medit(p)
-    elif p.lower().endswith(".msh"):
-        v, tri, ed = read_msh(p)
-    else:
-        raise MeshError(f"{p}: unknown mesh format (expected .mesh or .msh)")
-    return from_triangles(v, tri, ed, radius=radius, tol=tol, drop_unused=drop_unused, where=p)

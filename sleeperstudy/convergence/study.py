@@ -61,8 +61,20 @@ from typing import Any
 
 import numpy as np
 
-from .config.models import RunConfig
-from .convergence_store import (
+from ..config.models import RunConfig
+from ..config.phases import phase_spec
+from ..report.convergence_metrics import (
+    BUDGET,
+    ERRORS,
+    NOISE_FACTOR,
+    OUTPUTS,
+    bed_count_table,
+    errors,
+    is_monotonic,
+    noise_levels,
+    recommend,
+)
+from .runs import (
     SCOPES,
     ConvergenceError,
     chain_keys,
@@ -75,18 +87,6 @@ from .convergence_store import (
     short_hash,
     warm_up,
     write_result,
-)
-from .pipeline import phase_spec
-from .report.convergence_metrics import (
-    BUDGET,
-    ERRORS,
-    NOISE_FACTOR,
-    OUTPUTS,
-    bed_count_table,
-    errors,
-    is_monotonic,
-    noise_levels,
-    recommend,
 )
 
 
@@ -173,8 +173,8 @@ def sleeper_for_stations(base: RunConfig, stations: int) -> dict[str, float]:
     """Node density and link modulus for a ``stations`` mesh of the base sleeper: the sleeper
     mass (PHYSICS.md sec. 5, rho = m / (pi R^2 sum L)) and the static cantilever tip
     deflection (linear in 1/E) equal those of the base mesh, so only the discretisation changes."""
-    from .scene.calibrate import static_cantilever
-    from .scene.sleeper import density_for_mass, node_masses, prism_mesh
+    from ..sleeper.calibrate import static_cantilever
+    from ..sleeper.mesh import density_for_mass, node_masses, prism_mesh
 
     s = base.sleeper
     if stations == s.stations:
@@ -191,7 +191,7 @@ def variant(base: RunConfig, knob: Knob, value: float) -> RunConfig:
     """``base`` with ``knob`` at ``value`` (validated: a bad level names the field)."""
     from pydantic import ValidationError
 
-    from .config.models import format_validation_error
+    from ..config.models import format_validation_error
 
     d = base.model_dump()
     node = d
@@ -352,7 +352,7 @@ def run_convergence(
     includes compilation. Writes ``convergence-<id>.json`` and ``.nc`` into the store; returns
     the table.
     """
-    from .study.store import RunStore
+    from ..study.store import RunStore
 
     if not budget > 0:
         raise ConvergenceError(f"--budget: {budget} -- must be a relative error > 0 (e.g. 0.05)")

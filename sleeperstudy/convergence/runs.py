@@ -14,12 +14,12 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .config.models import RunConfig, preset
-from .pipeline import phase_spec
-from .report.convergence_metrics import key_outputs, to_dataset
+from ..config.models import RunConfig, preset
+from ..config.phases import phase_spec
+from ..report.convergence_metrics import key_outputs, to_dataset
 
 if TYPE_CHECKING:
-    from .convergence import Level
+    from .study import Level
 
 SCOPES = ("load", "placement", "bed")
 
@@ -32,14 +32,14 @@ class ConvergenceError(ValueError):
 
 
 def short_hash(obj: Any) -> str:
-    from .study.graph import ID_LENGTH, canonical_json
+    from ..study.graph import ID_LENGTH, canonical_json
 
     return hashlib.sha256(canonical_json(obj).encode("ascii")).hexdigest()[:ID_LENGTH]
 
 
 def chain_keys(cfg: RunConfig) -> dict[str, str]:
     """Store keys of the ordinary bed -> placement -> load chain of ``cfg``."""
-    from .study.graph import run_id
+    from ..study.graph import run_id
 
     return {ph: f"{ph}-{run_id(cfg, ph)}" for ph in SCOPES[::-1]}
 
@@ -58,8 +58,8 @@ def level_keys(level: Level) -> dict[str, str]:
 
 def _ensure(store, key: str, spec: dict, run: Callable[[Path], dict], log: Callable[[str], None]) -> dict:
     """Run ``run(folder)`` under the store's protocol unless ``key`` is done; its summary."""
-    from .study.store import ProgressWriter
-    from .study.worker import _jsonable
+    from ..study.store import ProgressWriter
+    from ..study.worker import _jsonable
 
     state = store.state(key)
     if state == "done":
@@ -84,7 +84,7 @@ def _ensure(store, key: str, spec: dict, run: Callable[[Path], dict], log: Calla
 
 def ensure_level(level: Level, store, log=lambda s: None) -> dict[str, str]:
     """Run what ``level`` needs (skipping finished runs); its store keys."""
-    from . import pipeline
+    from .. import protocols
 
     keys = level_keys(level)
     cfg = level.config
@@ -95,12 +95,12 @@ def ensure_level(level: Level, store, log=lambda s: None) -> dict[str, str]:
     }
     if keys["load"] != chain_keys(cfg)["load"]:
         specs["load"]["placed_from"] = keys["placement"]
-    _ensure(store, keys["bed"], specs["bed"], lambda f, p: pipeline.run_bed(up, f, progress=p), log)
+    _ensure(store, keys["bed"], specs["bed"], lambda f, p: protocols.run_bed(up, f, progress=p), log)
     bed_dir = store.run_dir(keys["bed"])
     _ensure(store, keys["placement"], specs["placement"],
-            lambda f, p: pipeline.run_placement(up, f, bed_dir, progress=p), log)  # fmt: skip
+            lambda f, p: protocols.run_placement(up, f, bed_dir, progress=p), log)  # fmt: skip
     placed = store.run_dir(keys["placement"])
-    _ensure(store, keys["load"], specs["load"], lambda f, p: pipeline.run_load(cfg, f, placed, progress=p), log)
+    _ensure(store, keys["load"], specs["load"], lambda f, p: protocols.run_load(cfg, f, placed, progress=p), log)
     return keys
 
 
@@ -130,7 +130,7 @@ def chain_steps(store, keys: dict[str, str]) -> dict[str, float]:
 
 
 def outputs_of(store, keys: dict[str, str]) -> dict:
-    from .pipeline import read_results
+    from ..io.results import read_results
 
     res = read_results(store.run_dir(keys["load"]))
     return key_outputs(res, store.summary(keys["bed"]))
@@ -158,8 +158,8 @@ def warm_up(threads: int | None = None) -> float:
     several threads the parallel variants too. Returns its wall time [s]."""
     import tempfile
 
-    from . import pipeline
-    from .scene import engine
+    from .. import protocols
+    from ..scene import engine
 
     cfg = warm_tiny(threads)
     nudged = cfg.model_copy(update={"numerics": cfg.numerics.model_copy(update={"dt_safety": 0.5})})
@@ -169,10 +169,10 @@ def warm_up(threads: int | None = None) -> float:
     try:
         with tempfile.TemporaryDirectory() as tmp:
             bed, placed, load, load2 = (Path(tmp) / x for x in ("bed", "placed", "load", "load2"))
-            pipeline.run_bed(cfg, bed)
-            pipeline.run_placement(cfg, placed, bed)
-            pipeline.run_load(cfg, load, placed)
-            pipeline.run_load(nudged, load2, placed)  # a load knob's rebuild with new numerics
+            protocols.run_bed(cfg, bed)
+            protocols.run_placement(cfg, placed, bed)
+            protocols.run_load(cfg, load, placed)
+            protocols.run_load(nudged, load2, placed)  # a load knob's rebuild with new numerics
     finally:
         engine.PARALLEL_MIN_SPHERES = old
     return time.time() - t0
@@ -194,14 +194,14 @@ def write_result(result: dict, store_root: Path | str) -> dict:
     """``<store>/convergence-<id>.json`` and ``.nc``; adds their paths to ``result``."""
     import json
 
-    from .study.store import write_json_atomic
+    from ..study.store import write_json_atomic
 
     root = Path(store_root)
     root.mkdir(parents=True, exist_ok=True)
     stem = root / f"convergence-{result['id']}"
     result = _clean(result) | {"json": str(stem) + ".json", "netcdf": str(stem) + ".nc"}
     write_json_atomic(Path(result["json"]), json.loads(json.dumps(result, default=float)))
-    from .io.netcdf import write_netcdf
+    from ..io.netcdf import write_netcdf
 
     write_netcdf(to_dataset(result), result["netcdf"])
     return result

@@ -12,16 +12,16 @@ import numpy as np
 
 from ..config.models import RunConfig
 from ..dem._jit import set_threads
-from ..dem.pfm_links import load_signal  # noqa: F401  (documents the signal record)
+from ..dem.links import load_signal  # noqa: F401  (documents the signal record)
 from ..io import schema as S
 from ..io.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from ..io.timeseries import write_summary
-from .edit import spatial_sort
-from .energy import snapshot
-from .protocol import Job, substeps
-from .sleeper import prism_mesh
-from .sleeper_engine import add_sleeper, railhead_loads, run_coupled, set_signal
-from .sleeper_state import model_from_extra, model_to_extra
+from ..scene.edit import spatial_sort
+from ..scene.energy import snapshot
+from ..sleeper.mesh import prism_mesh
+from ..sleeper.model import add_sleeper, railhead_loads, run_coupled, set_signal
+from ..sleeper.persist import model_from_extra, model_to_extra
+from .job import Job, substeps
 
 RAMP, CONSTANT, CYCLIC = 1.0, 0.0, 2.0
 
@@ -128,7 +128,7 @@ def place_sleeper(cfg: RunConfig, run_dir: Path, bed_dir: Path, progress=None, c
     stages = [("insert-sleeper", insert), ("drop", drop), ("ramp", ramp), ("hold", hold)]
     job.run_stages(stages)
     model = job.model
-    from .measure import sleeper_sample
+    from ..sleeper.measure import sleeper_sample
 
     sample = sleeper_sample(job.scene, model, cfg)
     summary = dict(

@@ -2,7 +2,7 @@
 
 Each returns ``(vertices (n, 3) [m], triangles (nt, 3), edges (ne, 2))`` with 0-based
 indices into ``vertices``; merging, validation and topology happen in
-:func:`sleeperstudy.scene.sleeper.from_triangles`. Quadrangles are split into two triangles;
+:func:`sleeperstudy.sleeper.mesh.from_triangles`. Quadrangles are split into two triangles;
 volume elements are ignored (their interior vertices are then reported as unused).
 """
 
@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .sleeper import MeshError
+from .mesh import MeshError, SleeperMesh, from_triangles
 
 
 def _tokens(path):
@@ -208,3 +208,15 @@ def write_msh22(path, vertices, triangles):
         fh.write(f"$Elements\n{len(t)}\n")
         fh.write("".join(f"{i + 1} 2 2 0 1 {a + 1} {b + 1} {c + 1}\n" for i, (a, b, c) in enumerate(t)))
         fh.write("$EndElements\n")
+
+
+def read_mesh(path, radius: float = 0.006, tol: float | None = None, drop_unused: bool = False) -> SleeperMesh:
+    """Import a Gmsh mesh: MEDIT ``.mesh`` or Gmsh ``.msh`` (ASCII 2.2 / 4.1), by extension."""
+    p = str(path)
+    if p.lower().endswith(".mesh"):
+        v, tri, ed = read_medit(p)
+    elif p.lower().endswith(".msh"):
+        v, tri, ed = read_msh(p)
+    else:
+        raise MeshError(f"{p}: unknown mesh format (expected .mesh or .msh)")
+    return from_triangles(v, tri, ed, radius=radius, tol=tol, drop_unused=drop_unused, where=p)

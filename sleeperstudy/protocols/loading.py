@@ -15,12 +15,12 @@ from ..dem.state import P_SKIN
 from ..io import schema as S
 from ..io.checkpoint import save_checkpoint
 from ..io.timeseries import append_rows, truncate_rows, write_static, write_summary
-from .measure import sleeper_kinetic, sleeper_sample
+from ..sleeper.measure import sleeper_kinetic, sleeper_sample
+from ..sleeper.model import rebuild_coupled, set_signal
+from ..sleeper.persist import model_from_extra, model_to_extra
+from ..sleeper.profile_shape import w_shape
+from .job import Job
 from .placement import CYCLIC, attach, load_upstream
-from .profile_shape import w_shape
-from .protocol import Job
-from .sleeper_engine import rebuild_coupled, set_signal
-from .sleeper_state import model_from_extra, model_to_extra
 
 
 def apply_numerics(scene, model, cfg: RunConfig) -> None:
@@ -54,7 +54,7 @@ def match_sleeper(scene, model, cfg: RunConfig):
     )
     if same:
         return model
-    from .remesh import remesh_sleeper
+    from ..sleeper.remesh import remesh_sleeper
 
     return remesh_sleeper(scene, model, mesh, rho=s.internal.rho, E=s.internal.E,
                           shares=cfg.placement.railhead_shares, railheads=railhead_x(cfg))  # fmt: skip
@@ -85,7 +85,7 @@ def cyclic_load(
 
     def columns(sc):
         m = job.model
-        from .measure import applied_loads
+        from ..sleeper.measure import applied_loads
 
         left, right = applied_loads(sc, m)
         return dict(sleeper_contacts=m.contact_count, load_left=left, load_right=right,

@@ -18,7 +18,7 @@ import numpy as np
 from ..io import schema as S
 from ..io.checkpoint import load_checkpoint, save_checkpoint
 from ..io.timeseries import append_rows, truncate_after
-from . import energy, engine
+from ..scene import energy, engine
 
 RESUME_FILE = "resume.h5"
 
@@ -28,7 +28,7 @@ def same_phase_config(saved_json: str, config_json: str, phase: str) -> bool:
     the phase depends on (pipeline.phase_spec), with fields added to the models since the
     checkpoint was written taking their defaults."""
     from ..config.models import RunConfig
-    from ..pipeline import phase_spec
+    from ..config.phases import phase_spec
 
     try:
         if json.loads(saved_json) == json.loads(config_json):

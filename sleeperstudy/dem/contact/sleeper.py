@@ -35,10 +35,10 @@ from collections import namedtuple
 
 import numpy as np
 
-from ._jit import jit, pjit, prange
-from .contact_law import contact_force, linear_stiffness, viscous_coefficient
-from .state import M_E, M_MU, M_NU, P_DT, P_E_SLIP, P_E_VISC, P_XI
-from .triangle import closest_on_triangle
+from .._jit import jit, pjit, prange
+from ..state import M_E, M_MU, M_NU, P_DT, P_E_SLIP, P_E_VISC, P_XI
+from ..triangle import closest_on_triangle
+from .law import contact_force, linear_stiffness, viscous_coefficient
 
 MAXC = 4  # contacts per (sphere, sleeper)
 MAXF = 24  # overlapping facets examined per sphere (overflow is flagged)

@@ -13,11 +13,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..dem.contact.sleeper import sleeper_contacts
 from ..dem.integrate import update_omega
-from ..dem.pfm_contacts import sleeper_contacts
 from ..dem.state import P_DT, Bodies
-from .sleeper import SleeperMesh
-from .sleeper_engine import SleeperModel, add_sleeper, railhead_loads, rebuild_coupled
+from .mesh import SleeperMesh
+from .model import SleeperModel, add_sleeper, railhead_loads, rebuild_coupled
 
 
 def quat_to_rotvec(q: np.ndarray) -> np.ndarray:

@@ -12,17 +12,17 @@ import numpy as np
 
 from ..config.models import RunConfig
 from ..dem._jit import set_threads
-from ..dem.contact_law import damping_ratio_from_restitution
+from ..dem.contact.law import damping_ratio_from_restitution
 from ..io import schema as S
 from ..io.checkpoint import save_checkpoint
 from ..io.timeseries import write_summary
-from . import engine
-from .assemble import box_walls, clumps_from_template, make_walls
-from .bed_stats import bed_statistics
-from .clump import thesis_template
-from .edit import remove_bodies, set_material, spatial_sort
-from .protocol import Job, substeps
-from .rainfall import rain_clumps
+from ..scene import engine
+from ..scene.assemble import box_walls, clumps_from_template, make_walls
+from ..scene.bed_stats import bed_statistics
+from ..scene.clump import thesis_template
+from ..scene.edit import remove_bodies, set_material, spatial_sort
+from ..scene.rainfall import rain_clumps
+from .job import Job, substeps
 
 BALLAST, STEEL = 0, 1
 FLOOR, PLATE = 0, 5

@@ -4,9 +4,9 @@ spheres unpack the namedtuple fields once (see pair_forces)."""
 
 import numpy as np
 
-from ._jit import dual, jit, prange
-from .contact_law import linear_stiffness, shear_and_normal, viscous_coefficient
-from .state import M_E, M_MU, M_NU, P_DT, P_E_SLIP, P_E_VISC, P_E_WALLS, P_XI
+from .._jit import dual, jit, prange
+from ..state import M_E, M_MU, M_NU, P_DT, P_E_SLIP, P_E_VISC, P_E_WALLS, P_XI
+from .law import linear_stiffness, shear_and_normal, viscous_coefficient
 
 BLOCK = 256
 

@@ -11,10 +11,10 @@ import numpy as np
 from ..io import schema as S
 from ..io.checkpoint import save_checkpoint
 from ..io.timeseries import append_rows, write_summary
-from . import engine
-from .assemble import box_walls, clumps_from_template, make_walls
-from .clump import thesis_template
-from .rainfall import rain_clumps
+from ..scene import engine
+from ..scene.assemble import box_walls, clumps_from_template, make_walls
+from ..scene.clump import thesis_template
+from ..scene.rainfall import rain_clumps
 
 STEEL = (200e9, 0.28, 0.2, 7834.0)
 

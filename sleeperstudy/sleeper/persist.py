@@ -6,10 +6,10 @@ import json
 
 import numpy as np
 
-from ..dem.pfm_contacts import SleeperContacts
-from ..dem.pfm_links import Links, Loads
-from .sleeper import SleeperMesh
-from .sleeper_engine import SleeperModel
+from ..dem.contact.sleeper import SleeperContacts
+from ..dem.links import Links, Loads
+from .mesh import SleeperMesh
+from .model import SleeperModel
 
 _TUPLES = {"sleeper_links": Links, "sleeper_loads": Loads, "sleeper_contacts": SleeperContacts}
 _MESH = ("nodes", "links", "facets", "facet_links", "link_facets")

@@ -17,8 +17,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..dem.pfm_links import load_signal
-from .sleeper import station_nodes
+from ..dem.links import load_signal
+from .mesh import station_nodes
 
 
 def bottom_profile(scene, model):

@@ -1,0 +1,43 @@
+"""What each phase of a box-test run depends on.
+
+``phase_spec(config, phase)`` is the part of the configuration a phase depends on; the hash of
+its canonical JSON names the run, so a bed is shared by every placement on it and a placement by
+every load amplitude.
+"""
+
+from __future__ import annotations
+
+from .models import RunConfig
+
+PHASES = ("bed", "placement", "load")
+
+# sections of RunConfig each phase depends on (cumulative along bed -> placement -> load)
+_BED_KEYS = ("seed", "gravity", "box", "ballast", "clump", "numerics", "rainfall", "compaction")
+_PLACEMENT_KEYS = _BED_KEYS + ("sleeper", "placement")
+
+# Fields added after runs were stored, with the value that reproduces those runs: left out of
+# the spec at that value, so a stored run keeps its id (and is reused) when a later version
+# adds an option whose default changes nothing.
+ADDED_FIELDS = {("placement", "railhead_shares"): "equal", ("compaction", "trim_by"): "centre"}
+
+
+def phase_spec(config: RunConfig, phase: str) -> dict:
+    """The JSON-able part of ``config`` that ``phase`` (and its upstream phases) depend on.
+
+    The thread count and the preset label change no result, so they are left out.
+    """
+    data = config.model_dump(mode="json")
+    data["numerics"].pop("threads")
+    data.pop("preset")
+    for (section, key), legacy in ADDED_FIELDS.items():
+        if data[section].get(key) == legacy:
+            data[section].pop(key)
+    if phase == "bed":
+        return {k: data[k] for k in _BED_KEYS}
+    if phase == "placement":
+        out = {k: data[k] for k in _PLACEMENT_KEYS}
+        out["loading_fmin"] = data["loading"]["fmin"]  # placement ramps to F_min
+        return out
+    if phase == "load":
+        return data
+    raise ValueError(f"phase: unknown phase {phase!r}; allowed: {', '.join(PHASES)}")
