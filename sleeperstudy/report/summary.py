@@ -135,17 +135,8 @@ def _value(case: Case, name: str, scale: float = 1.0) -> str:
     return _f(scale * float(case.data[name].values), 3) if name in case.data else "n/a"
 
 
-def markdown(
-    title: str,
-    attrs: dict[str, Any],
-    all_cases: list[Case],
-    beds: list[Case],
-    amps: list[Case],
-    figures: list[str],
-    sections: list[str] | None = None,
-) -> str:
-    """The report's Markdown summary; ``sections`` (Markdown lines: numerical error and bed-count
-    cost, :func:`sleeperstudy.report.convergence.study_sections`) follow the bed-to-bed scatter."""
+def _intro(title: str, attrs: dict[str, Any], all_cases: list[Case]) -> list[str]:
+    """Title, description, what the report covers; a caveat off the thesis scale."""
     preset = attrs.get("preset", "?")
     lines = [f"# {title}", ""]
     if attrs.get("description"):
@@ -161,7 +152,12 @@ def markdown(
             "so only the trends, not the values, are comparable.",
             "",
         ]
-    lines += ["## Bed properties after preparation (thesis table 7)", ""]
+    return lines
+
+
+def _bed_section(beds: list[Case]) -> list[str]:
+    """Thesis table 7: mass, height, clumps, porosity, coordination of each bed."""
+    lines = ["## Bed properties after preparation (thesis table 7)", ""]
     rows = [
         [f"bed {c.seed}", _f(c.bed_value("bed_mass")), _f(1e3 * c.bed_value("bed_height")),
          _f(c.bed_value("bed_clumps"), 6), _f(c.bed_value("bed_porosity")), _f(c.bed_value("bed_porosity_interior")),
@@ -182,8 +178,12 @@ def markdown(
         "contacts/clump",
     ]
     lines += _table(header, rows) + [""]
+    return lines
 
-    lines += ["## Contacts at minimum and maximum load", ""]
+
+def _contacts_section(all_cases: list[Case]) -> list[str]:
+    """Sleeper-ballast contacts at the first and last extremes."""
+    lines = ["## Contacts at minimum and maximum load", ""]
     rows = []
     for c in all_cases:
         n = case_numbers(c)
@@ -195,8 +195,12 @@ def markdown(
         f"Thesis (bed 1, 40 kN): about {THESIS_CONTACTS['min']} at 5 kN, {THESIS_CONTACTS['max']} at 40 kN.",
         "",
     ]
+    return lines
 
-    lines += ["## Force balance at peak load", ""]
+
+def _balance_section(all_cases: list[Case]) -> list[str]:
+    """Contact forces against loads plus weight at peak load."""
+    lines = ["## Force balance at peak load", ""]
     rows = []
     for c in all_cases:
         n = case_numbers(c)
@@ -205,16 +209,24 @@ def markdown(
     lines += _table(["run", "contact forces [kN]", "loads + weight [kN]", "offset [%]", "mean abs offset [%]"], rows)
     fb = THESIS_FORCE_BALANCE
     lines += ["", f"Thesis: {fb['contact_kN']} kN against {fb['applied_kN']} kN ({fb['offset_percent']} %).", ""]
+    return lines
 
-    lines += ["## Settlement after the last cycle (at minimum load)", ""]
+
+def _settlement_section(all_cases: list[Case]) -> list[str]:
+    """Settlement per railhead after the last cycle."""
+    lines = ["## Settlement after the last cycle (at minimum load)", ""]
     rows = []
     for c in all_cases:
         n = case_numbers(c)
         rows.append([c.label, _f(1e3 * n["settlement_left_final"]), _f(1e3 * n["settlement_right_final"]),
                      _f(n.get("wall_time", math.nan))])  # fmt: skip
     lines += _table(["run", "left [mm]", "right [mm]", "load-phase wall time [s]"], rows) + [""]
+    return lines
 
-    lines += ["## Deflection shape after the last cycle (thesis figures 29-30)", ""]
+
+def _shape_section(all_cases: list[Case]) -> list[str]:
+    """W-shape numbers of the bottom profile at the last minimum and maximum."""
+    lines = ["## Deflection shape after the last cycle (thesis figures 29-30)", ""]
     rows = []
     for c in all_cases:
         n = case_numbers(c)
@@ -227,8 +239,12 @@ def markdown(
     lines += ["", "Rises: centre (midway between the railheads) and mean of the end stations above the mean "
               "railhead height of the bottom profile; W when both are positive (the thesis: a W after "
               "consolidation, more pronounced at peak load). Tilt: right minus left railhead height.", ""]  # fmt: skip
+    return lines
 
-    lines += ["## Numerical health (docs/health.md)", ""]
+
+def _health_section(all_cases: list[Case]) -> list[str]:
+    """Energy balance, time step and peak overlap per run."""
+    lines = ["## Numerical health (docs/health.md)", ""]
     rows = []
     for c in all_cases:
         rows.append([c.label, _value(c, "bed_energy_balance_error", 100), _value(c, "bed_dt", 1e6),
@@ -239,26 +255,54 @@ def markdown(
     lines += _table(header, rows)
     lines += ["", "Energy balance: residual of d(kinetic + potential + elastic) = wall and load work - "
               "dissipation, relative to its largest term.", ""]  # fmt: skip
+    return lines
 
+
+def _scatter_section(beds: list[Case]) -> list[str]:
+    """Bed-to-bed statistics of the key quantities (mean, std, 95 % interval)."""
+    lines = [f"## Bed-to-bed scatter ({len(beds)} bed(s) at {beds[0].fmax / 1e3:g} kN)", ""]
+    stats = bed_statistics(beds)
+    rows = []
+    for key, label, unit, _ in STAT_QUANTITIES:
+        s = stats[key]
+        rows.append([label, unit, str(s["n"]), _f(s["mean"]), _f(s["std"]), _f(s["se"]),
+                     f"[{_f(s['ci95_low'])}, {_f(s['ci95_high'])}]"])  # fmt: skip
+    lines += _table(["quantity", "unit", "n", "mean", "std", "std. error", "95 % interval of the mean"], rows)
+    lines += ["", "Standard error s/sqrt(n); interval mean +- t(0.975, n-1) s/sqrt(n). "
+              "The error of the mean falls as 1/sqrt(n): four times the beds halve it.", ""]  # fmt: skip
+    return lines
+
+
+def _amplitude_section(amps: list[Case]) -> list[str]:
+    """Contacts and settlement against the load amplitude on one bed."""
+    lines = [f"## Loading amplitude (bed {amps[0].seed})", ""]
+    rows = []
+    for c in amps:
+        n = case_numbers(c)
+        rows.append([f"{c.fmax / 1e3:g}", _f(n["contacts_max_last"]), _f(n["contacts_min_last"]),
+                     _f(1e3 * n["settlement_left_final"]), _f(1e3 * n["settlement_right_final"])])  # fmt: skip
+    lines += _table(["F_max [kN]", "contacts at max", "contacts at min", "left [mm]", "right [mm]"], rows) + [""]
+    return lines
+
+
+def markdown(
+    title: str,
+    attrs: dict[str, Any],
+    all_cases: list[Case],
+    beds: list[Case],
+    amps: list[Case],
+    figures: list[str],
+    sections: list[str] | None = None,
+) -> str:
+    """The report's Markdown summary; ``sections`` (Markdown lines: numerical error and bed-count
+    cost, :func:`sleeperstudy.report.convergence.study_sections`) follow the bed-to-bed scatter."""
+    lines = _intro(title, attrs, all_cases) + _bed_section(beds)
+    for section in (_contacts_section, _balance_section, _settlement_section, _shape_section, _health_section):
+        lines += section(all_cases)
     if beds:
-        lines += [f"## Bed-to-bed scatter ({len(beds)} bed(s) at {beds[0].fmax / 1e3:g} kN)", ""]
-        stats = bed_statistics(beds)
-        rows = []
-        for key, label, unit, _ in STAT_QUANTITIES:
-            s = stats[key]
-            rows.append([label, unit, str(s["n"]), _f(s["mean"]), _f(s["std"]), _f(s["se"]),
-                         f"[{_f(s['ci95_low'])}, {_f(s['ci95_high'])}]"])  # fmt: skip
-        lines += _table(["quantity", "unit", "n", "mean", "std", "std. error", "95 % interval of the mean"], rows)
-        lines += ["", "Standard error s/sqrt(n); interval mean +- t(0.975, n-1) s/sqrt(n). "
-                  "The error of the mean falls as 1/sqrt(n): four times the beds halve it.", ""]  # fmt: skip
+        lines += _scatter_section(beds)
     lines += sections or []
     if len(amps) > 1:
-        lines += [f"## Loading amplitude (bed {amps[0].seed})", ""]
-        rows = []
-        for c in amps:
-            n = case_numbers(c)
-            rows.append([f"{c.fmax / 1e3:g}", _f(n["contacts_max_last"]), _f(n["contacts_min_last"]),
-                         _f(1e3 * n["settlement_left_final"]), _f(1e3 * n["settlement_right_final"])])  # fmt: skip
-        lines += _table(["F_max [kN]", "contacts at max", "contacts at min", "left [mm]", "right [mm]"], rows) + [""]
+        lines += _amplitude_section(amps)
     lines += ["## Figures", ""] + [f"- ![{f}]({f})" for f in figures] + [""]
     return "\n".join(lines)
