@@ -224,6 +224,70 @@ def _table(header: list[str], rows: list[list[str]]) -> list[str]:
     ]
 
 
+def _error_cells(e: dict) -> list[str]:
+    """The error columns a level row and a floor row share (settlement to force balance)."""
+    return [
+        f"{_f(e.get('settlement_mm'), '.3f')} ({_f(e.get('settlement_rel'), '.2g')})",
+        f"{_f(e.get('contacts_max_abs'), '.0f')} / {_f(e.get('contacts_min_abs'), '.0f')}",
+        f"{_f(e.get('deflection_rms_mm'), '.3f')} ({_f(e.get('deflection_rel'), '.2g')})",
+        _f(e.get("pressure_rel"), ".3f"), _f(e.get("force_balance_pp"), ".3f"),
+    ]  # fmt: skip
+
+
+def _cost_cells(r: dict) -> list[str]:
+    """Wall time of the knob's phases, of the chain, and sphere-steps [1e6]."""
+    steps = r.get("sphere_steps")
+    return [_f(r.get("wall_time"), ".1f"), _f(r.get("wall_time_chain"), ".1f"),
+            _f(None if steps is None else steps / 1e6, ".0f")]  # fmt: skip
+
+
+def _error_rows(r: dict, result: dict, budget: float) -> list[list[str]]:
+    """The table rows of one level: the level itself, and the chaos floor after a reference."""
+    e = r.get("errors") or {}
+    if r["status"] != "done":
+        return [[r["knob"], _f(r["level"], "g"), "", "", "", "failed", r["error"] or ""] + [""] * 7]
+    ok = r["is_reference"] or (e.get("worst_rel") is not None and e["worst_rel"] <= budget)
+    flag = "ref" if r["is_reference"] else "yes" if ok else "floor" if r.get("within_floor") else "noise" if (
+        r.get("within_noise")
+    ) else "no"  # fmt: skip
+    rows = [[r["knob"], _f(r["level"], "g")] + _cost_cells(r) + _error_cells(e) + [
+        _f(e.get("porosity_abs"), ".4f"), _f(e.get("worst_rel"), ".3f"), flag,
+        _f(max((r.get("noise_ratio") or {}).values(), default=None), ".2f"),
+    ]]  # fmt: skip
+    floor = (result.get("floor") or {}).get(r["knob"])
+    if r["is_reference"] and floor and floor.get("errors"):
+        e = floor["errors"]
+        rows.append([r["knob"], "floor"] + _cost_cells(floor) + _error_cells(e) + ["", _f(e.get("worst_rel"), ".3f")])
+        rows[-1] += ["", ""]
+    return rows
+
+
+def _recommendation_section(result: dict, budget: float) -> list[str]:
+    """The cheapest level of each knob within the budget, and why."""
+    lines = [f"### Recommended settings for a {100 * budget:g} % error budget", ""]
+    rows = []
+    for knob, rec in result["recommendation"].items():
+        rows.append([knob, result["knobs"].get(knob, {}).get("field", ""), _f(rec.get("level"), "g"),
+                     rec["reason"], _f(rec.get("wall_time"), ".1f"), _f(rec.get("speedup"), ".2f")])  # fmt: skip
+    lines += _table(["knob", "field", "level", "why", "wall [s]", "speed-up vs reference"], rows) + [""]
+    return lines
+
+
+def _monotonic_section(result: dict) -> list[str]:
+    """Which errors fall monotonically from the coarsest to the finest level of each knob."""
+    lines = []
+    mono = result.get("monotonic") or {}
+    if mono:
+        lines += ["### Does the error fall monotonically with refinement?", ""]
+        rows = []
+        for knob, m in mono.items():
+            yes = [k for k, v in m.items() if v and not k.startswith("porosity")]
+            no = [k for k, v in m.items() if not v and not k.startswith("porosity")]
+            rows.append([knob, ", ".join(yes) or "none", ", ".join(no) or "none"])
+        lines += _table(["knob", "monotonic (coarse to fine, reference excluded)", "not monotonic"], rows) + [""]
+    return lines
+
+
 def error_sections(result: dict, figures: list[str]) -> list[str]:
     """Markdown: the scenario, the error table, the recommendation and the monotonicity check."""
     b = result["base"]
@@ -240,38 +304,7 @@ def error_sections(result: dict, figures: list[str]) -> list[str]:
         "time steps of those phases) is the same cost measured in work, which contention does not change.",
         "",
     ]
-    rows = []
-    for r in result["rows"]:
-        e = r.get("errors") or {}
-        if r["status"] != "done":
-            rows.append([r["knob"], _f(r["level"], "g"), "", "", "", "failed", r["error"] or ""] + [""] * 7)
-            continue
-        ok = r["is_reference"] or (e.get("worst_rel") is not None and e["worst_rel"] <= budget)
-        flag = "ref" if r["is_reference"] else "yes" if ok else "floor" if r.get("within_floor") else "noise" if (
-            r.get("within_noise")
-        ) else "no"  # fmt: skip
-        rows.append([
-            r["knob"], _f(r["level"], "g"), _f(r["wall_time"], ".1f"), _f(r.get("wall_time_chain"), ".1f"),
-            _f(None if r.get("sphere_steps") is None else r["sphere_steps"] / 1e6, ".0f"),
-            f"{_f(e.get('settlement_mm'), '.3f')} ({_f(e.get('settlement_rel'), '.2g')})",
-            f"{_f(e.get('contacts_max_abs'), '.0f')} / {_f(e.get('contacts_min_abs'), '.0f')}",
-            f"{_f(e.get('deflection_rms_mm'), '.3f')} ({_f(e.get('deflection_rel'), '.2g')})",
-            _f(e.get("pressure_rel"), ".3f"), _f(e.get("force_balance_pp"), ".3f"),
-            _f(e.get("porosity_abs"), ".4f"), _f(e.get("worst_rel"), ".3f"), flag,
-            _f(max((r.get("noise_ratio") or {}).values(), default=None), ".2f"),
-        ])  # fmt: skip
-        floor = (result.get("floor") or {}).get(r["knob"])
-        if r["is_reference"] and floor and floor.get("errors"):
-            e = floor["errors"]
-            rows.append([
-                r["knob"], "floor", _f(floor.get("wall_time"), ".1f"), _f(floor.get("wall_time_chain"), ".1f"),
-                _f(None if floor.get("sphere_steps") is None else floor["sphere_steps"] / 1e6, ".0f"),
-                f"{_f(e.get('settlement_mm'), '.3f')} ({_f(e.get('settlement_rel'), '.2g')})",
-                f"{_f(e.get('contacts_max_abs'), '.0f')} / {_f(e.get('contacts_min_abs'), '.0f')}",
-                f"{_f(e.get('deflection_rms_mm'), '.3f')} ({_f(e.get('deflection_rel'), '.2g')})",
-                _f(e.get("pressure_rel"), ".3f"), _f(e.get("force_balance_pp"), ".3f"), "",
-                _f(e.get("worst_rel"), ".3f"), "", "",
-            ])  # fmt: skip
+    rows = [row for r in result["rows"] for row in _error_rows(r, result, budget)]
     header = ["knob", "level", "wall [s]", "chain [s]", "1e6 sphere-steps", "settlement [mm] (rel.)",
               "contacts max / min", "profile RMS [mm] (rel.)", "pressure (rel.)", "force balance [pp]", "porosity",
               "worst (rel.)", f"within {100 * budget:g} %", "error / bed noise"]  # fmt: skip
@@ -295,21 +328,7 @@ def error_sections(result: dict, figures: list[str]) -> list[str]:
             "random packing, not only the knob's systematic effect; compare them with the scatter below.",
             "",
         ]
-    lines += [f"### Recommended settings for a {100 * budget:g} % error budget", ""]
-    rows = []
-    for knob, rec in result["recommendation"].items():
-        rows.append([knob, result["knobs"].get(knob, {}).get("field", ""), _f(rec.get("level"), "g"),
-                     rec["reason"], _f(rec.get("wall_time"), ".1f"), _f(rec.get("speedup"), ".2f")])  # fmt: skip
-    lines += _table(["knob", "field", "level", "why", "wall [s]", "speed-up vs reference"], rows) + [""]
-    mono = result.get("monotonic") or {}
-    if mono:
-        lines += ["### Does the error fall monotonically with refinement?", ""]
-        rows = []
-        for knob, m in mono.items():
-            yes = [k for k, v in m.items() if v and not k.startswith("porosity")]
-            no = [k for k, v in m.items() if not v and not k.startswith("porosity")]
-            rows.append([knob, ", ".join(yes) or "none", ", ".join(no) or "none"])
-        lines += _table(["knob", "monotonic (coarse to fine, reference excluded)", "not monotonic"], rows) + [""]
+    lines += _recommendation_section(result, budget) + _monotonic_section(result)
     lines += [f"![{f}]({f})" for f in figures] + [""]
     return lines
 
