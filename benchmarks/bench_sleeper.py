@@ -23,17 +23,10 @@ import numpy as np
 
 from sleeperstudy.dem._jit import set_threads
 from sleeperstudy.scene import engine
-from sleeperstudy.sleeper.calibrate import cantilever_mesh, static_cantilever
+from sleeperstudy.sleeper.calibrate import cantilever_mesh, dynamic_cantilever, static_cantilever
 from sleeperstudy.sleeper.mesh import prism_mesh, station_nodes
-from sleeperstudy.sleeper.model import (
-    CLAMPED,
-    add_sleeper,
-    dynamic_cantilever,
-    railhead_loads,
-    run_coupled,
-    run_sleeper_only,
-    sleeper_only,
-)
+from sleeperstudy.sleeper.model import CLAMPED, add_sleeper, railhead_loads, run_coupled
+from sleeperstudy.sleeper.standalone import run_sleeper_only, sleeper_only
 
 
 def _median_time(fn, repeats=5):

@@ -11,19 +11,22 @@ from pathlib import Path
 
 import typer
 
+from ..config.models import Cantilever, Sleeper
 from .common import clean_errors, emit
+
+_S, _C = Sleeper(), Cantilever()  # the defaults: config/models.py's thesis sleeper and cantilever
 
 
 def calibrate_command(
-    target_mass: float = typer.Option(74.63, min=0.0, help="sleeper mass to reproduce [kg]"),
-    e_real: float = typer.Option(13.82e9, "--e-real", min=0.0, help="Young's modulus of the real sleeper [Pa]"),
-    width: float = typer.Option(0.26, min=0.0, help="sleeper width (y) [m]"),
-    height: float = typer.Option(0.16, min=0.0, help="sleeper height (z) [m]"),
-    length: float = typer.Option(2.6, min=0.0, help="sleeper length (x) [m]"),
-    stations: int = typer.Option(31, min=2, max=1001, help="nodes per long edge [-]"),
-    node_radius: float = typer.Option(0.006, min=0.0, help="node / connection radius R [m]"),
-    nu: float = typer.Option(0.167, min=0.0, max=0.5, help="Poisson's ratio of the node material [-]"),
-    force: float = typer.Option(2500.0, min=0.0, help="cantilever tip load [N]"),
+    target_mass: float = typer.Option(_C.target_mass, min=0.0, help="sleeper mass to reproduce [kg]"),
+    e_real: float = typer.Option(_C.E_real, "--e-real", min=0.0, help="Young's modulus of the real sleeper [Pa]"),
+    width: float = typer.Option(_S.width, min=0.0, help="sleeper width (y) [m]"),
+    height: float = typer.Option(_S.height, min=0.0, help="sleeper height (z) [m]"),
+    length: float = typer.Option(_S.length, min=0.0, help="sleeper length (x) [m]"),
+    stations: int = typer.Option(_S.stations, min=2, max=1001, help="nodes per long edge [-]"),
+    node_radius: float = typer.Option(_S.node_radius, min=0.0, help="node / connection radius R [m]"),
+    nu: float = typer.Option(_S.internal.nu, min=0.0, max=0.5, help="Poisson's ratio of the node material [-]"),
+    force: float = typer.Option(_C.force, min=0.0, help="cantilever tip load [N]"),
     dynamic: bool = typer.Option(True, "--dynamic/--no-dynamic", help="also run the dynamic cantilever"),
     profile: bool = typer.Option(False, "--profile", help="print the station-by-station deflection"),
     as_json: bool = typer.Option(False, "--json", help="print the result as JSON"),

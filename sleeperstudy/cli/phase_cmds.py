@@ -65,7 +65,7 @@ def run_phase(phase: str, cfg, store_root: Path, quiet: bool = False) -> tuple[d
     (summary, run key)."""
     from ..protocols import run_bed, run_load, run_placement
     from ..study.graph import RunNode, run_id
-    from ..study.store import ProgressWriter, RunStore
+    from ..study.store import RunStore
 
     store = RunStore(store_root)
     order = ["bed", "placement", "load"][: ["bed", "placement", "load"].index(phase) + 1]
@@ -82,25 +82,17 @@ def run_phase(phase: str, cfg, store_root: Path, quiet: bool = False) -> tuple[d
         else:
             if not quiet:
                 typer.echo(f"{ph}: running {key}" + (" (resuming)" if store.state(key) != "pending" else ""), err=True)
-            folder = store.begin(key, node.spec)
-            progress = _TeeProgress(ProgressWriter(folder))
-            try:
-                if ph == "bed":
-                    summary = run_bed(cfg, folder, progress=progress)
-                elif ph == "placement":
-                    summary = run_placement(cfg, folder, store.run_dir(parent), progress=progress)
-                else:
-                    summary = run_load(cfg, folder, store.run_dir(parent), progress=progress)
-            except KeyboardInterrupt:
-                store.interrupt(key)
-                raise
-            except Exception as e:
-                store.fail(key, str(e))
-                raise
-            from ..study.worker import _jsonable
+            up = store.run_dir(parent) if parent else None
 
-            summary = _jsonable(summary)
-            store.finish(key, summary)
+            def call(folder, writer, ph=ph, up=up):
+                progress = _TeeProgress(writer)
+                if ph == "bed":
+                    return run_bed(cfg, folder, progress=progress)
+                if ph == "placement":
+                    return run_placement(cfg, folder, up, progress=progress)
+                return run_load(cfg, folder, up, progress=progress)
+
+            summary = store.run(key, node.spec, call)
         parent = key
     return summary, key
 

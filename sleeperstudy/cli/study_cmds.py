@@ -191,7 +191,7 @@ def report_command(
         ds = build_dataset(graph, RunStore(store), read=READER, study=spec)
     except (ValueError, OSError, KeyError) as err:
         _fail(" ".join(str(err).split()))
-    from ..convergence.runs import find_results, study_upstream_walls
+    from ..convergence.study import find_results, study_upstream_walls
 
     # bed-count cost from the store's wall times; convergence tables of the same preset beside it
     walls = study_upstream_walls(graph, RunStore(store))

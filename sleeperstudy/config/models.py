@@ -120,6 +120,16 @@ class Sleeper(Strict):
     contact_radius: Literal["virtual_sphere", "wall_like"] = "virtual_sphere"
 
 
+class Cantilever(Strict):
+    """The calibration cantilever of ``sleeperstudy calibrate`` (thesis sec. 3.3.2), for the
+    sleeper geometry of :class:`Sleeper`; not part of a run's config (no run id depends on it)."""
+
+    target_mass: float = Field(74.63, gt=0, le=1e4, description="sleeper mass to reproduce [kg]")
+    E_real: float = Field(13.82e9, gt=0, le=1e13, description="Young's modulus of the real sleeper [Pa]")
+    force: float = Field(2500.0, gt=0, le=1e8, description="cantilever tip load [N]")
+    factor: float = Field(3.0, gt=0, le=100, description="cantilever length / sleeper length [-]")
+
+
 class Placement(Strict):
     gap: float = Field(0.005, ge=0, le=1, description="sleeper bottom above the highest ballast sphere [m]")
     drop_time: float = Field(0.3, gt=0, le=100, description="free drop and relaxation [s]")

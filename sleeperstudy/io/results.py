@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
@@ -52,11 +51,3 @@ def _health(summary: dict) -> dict:
     e = h.get("energy") or {}
     return dict(energy_balance_error=e.get("relative_error"), dt=h.get("dt"),
                 peak_overlap_ratio=h.get("peak_overlap_ratio"))  # fmt: skip
-
-
-def read_json_summary(run_dir: Path) -> dict:
-    for name in ("load_summary.json", "placement_summary.json", "bed_summary.json"):
-        p = Path(run_dir) / name
-        if p.exists():
-            return json.loads(p.read_text())
-    return {}

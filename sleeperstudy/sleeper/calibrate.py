@@ -6,7 +6,7 @@ Three ways to the node modulus that makes the shell bend like the real sleeper
 1. analytic: bending is carried by the axial stiffness of the four edge chains at +-H/2, so
    ``E_node I_shell = E_real I_real`` with ``I_shell ~ 4 pi R^2 (H/2)^2``:
    ``E_node ~ E_real I_real / (4 pi R^2 (H/2)^2)`` (424 GPa for the thesis sleeper);
-2. static: the linear stiffness matrix of the link network (:func:`network_stiffness`) of a
+2. static: the linear stiffness matrix of the link network (``stiffness.network_stiffness``) of a
    cantilever 3x the sleeper length, clamped at one end, 2500 N at the free end shared by the
    end nodes; every link stiffness is proportional to E, so one solve gives
    ``E_static = E_trial delta(E_trial) / delta_EB`` with ``delta_EB = F L^3 / (3 E_real I_real)``;
@@ -25,102 +25,14 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from .mesh import SleeperMesh, density_for_mass, node_masses, prism_mesh, station_nodes
+from ..config.models import Cantilever
+from ..dem.state import P_DT
+from .mesh import THESIS, SleeperMesh, density_for_mass, node_masses, prism_mesh, station_nodes
+from .model import CLAMPED
+from .standalone import run_sleeper_only, sleeper_only
+from .stiffness import link_stiffness_values, network_stiffness, solve_static
 
-
-def _skew(n):
-    S = np.zeros(n.shape[:-1] + (3, 3))
-    S[..., 0, 1] = -n[..., 2]
-    S[..., 0, 2] = n[..., 1]
-    S[..., 1, 0] = n[..., 2]
-    S[..., 1, 2] = -n[..., 0]
-    S[..., 2, 0] = -n[..., 1]
-    S[..., 2, 1] = n[..., 0]
-    return S
-
-
-def link_blocks(nodes, pairs, kn, ks, kr, ktw):
-    """(nl, 12, 12) stiffness of each link in world axes, dofs (u_i, theta_i, u_j, theta_j).
-
-    Linearisation of dem.pfm_links about the creation pose (A = kn nn^T + ks P,
-    B = kr P + ktw nn^T, P = 1 - nn^T, S u = n x u, h = L/2):
-    F_i = A (u_j - u_i) + ks h S (theta_i + theta_j),
-    T_i = B (theta_j - theta_i) + ks h S (u_j - u_i) - ks h^2 P (theta_i + theta_j), F_j = -F_i,
-    T_j = -B (theta_j - theta_i) + ks h S (u_j - u_i) - ks h^2 P (theta_i + theta_j);
-    K = -d(F, T)/d(u, theta). This is the Euler-Bernoulli frame element.
-    """
-    d = nodes[pairs[:, 1]] - nodes[pairs[:, 0]]
-    L = np.linalg.norm(d, axis=1)
-    n = d / L[:, None]
-    N = n[:, :, None] * n[:, None, :]
-    P = np.eye(3) - N
-    S = _skew(n)
-    h = 0.5 * L
-    A = kn[:, None, None] * N + ks[:, None, None] * P
-    B = kr[:, None, None] * P + ktw[:, None, None] * N
-    C = (ks * h)[:, None, None] * S
-    D = (ks * h * h)[:, None, None] * P
-    K = np.zeros((len(L), 12, 12))
-    ui, ti, uj, tj = slice(0, 3), slice(3, 6), slice(6, 9), slice(9, 12)
-    K[:, ui, ui] = A
-    K[:, ui, uj] = -A
-    K[:, ui, ti] = -C
-    K[:, ui, tj] = -C
-    K[:, uj, ui] = -A
-    K[:, uj, uj] = A
-    K[:, uj, ti] = C
-    K[:, uj, tj] = C
-    K[:, ti, ui] = C
-    K[:, ti, uj] = -C
-    K[:, ti, ti] = B + D
-    K[:, ti, tj] = -B + D
-    K[:, tj, ui] = C
-    K[:, tj, uj] = -C
-    K[:, tj, ti] = -B + D
-    K[:, tj, tj] = B + D
-    return K
-
-
-def network_stiffness(nodes, pairs, kn, ks, kr, ktw, dense: bool = False):
-    """Global (6 nn, 6 nn) stiffness of the link network (scipy.sparse CSR, or dense)."""
-    nn = nodes.shape[0]
-    Ke = link_blocks(nodes, pairs, kn, ks, kr, ktw)
-    dof = np.concatenate([6 * pairs[:, [0]] + np.arange(6), 6 * pairs[:, [1]] + np.arange(6)], axis=1)
-    rows = np.repeat(dof[:, :, None], 12, axis=2).ravel()
-    cols = np.repeat(dof[:, None, :], 12, axis=1).ravel()
-    try:
-        if dense:
-            raise ImportError
-        from scipy.sparse import coo_matrix
-
-        return coo_matrix((Ke.ravel(), (rows, cols)), shape=(6 * nn, 6 * nn)).tocsr()
-    except ImportError:
-        K = np.zeros((6 * nn, 6 * nn))
-        np.add.at(K, (rows, cols), Ke.ravel())
-        return K
-
-
-def link_stiffness_values(mesh: SleeperMesh, E: float, nu: float):
-    """kn, ks, kr, ktw (nl,) of PHYSICS.md sec. 4 for the mesh's links."""
-    R = mesh.radius
-    L0 = mesh.link_lengths()
-    I = math.pi * R**4 / 4.0
-    G = E / (2.0 * (1.0 + nu))
-    return E * math.pi * R**2 / L0, 12.0 * E * I / L0**3, E * I / L0, G * 2.0 * I / L0
-
-
-def solve_static(K, f, fixed_dofs):
-    """u with K u = f on the free dofs, u = 0 on ``fixed_dofs``."""
-    ndof = f.shape[0]
-    free = np.setdiff1d(np.arange(ndof), fixed_dofs)
-    u = np.zeros(ndof)
-    if hasattr(K, "tocsc"):
-        from scipy.sparse.linalg import spsolve
-
-        u[free] = spsolve(K[free][:, free].tocsc(), f[free])
-    else:
-        u[free] = np.linalg.solve(K[np.ix_(free, free)], f[free])
-    return u
+CANTILEVER = Cantilever()  # the defaults below: config/models.py's thesis cantilever (and mesh.THESIS)
 
 
 @dataclass
@@ -141,7 +53,14 @@ class CantileverResult:
     steps: int = 0
 
 
-def cantilever_mesh(length=2.6, width=0.26, height=0.16, stations=31, radius=0.006, factor=3.0) -> SleeperMesh:
+def cantilever_mesh(
+    length=THESIS.length,
+    width=THESIS.width,
+    height=THESIS.height,
+    stations=THESIS.stations,
+    radius=THESIS.node_radius,
+    factor=CANTILEVER.factor,
+) -> SleeperMesh:
     """The calibration cantilever: ``factor`` x the sleeper length, the same node spacing."""
     segments = (stations - 1) * factor
     if abs(segments - round(segments)) > 1e-9:
@@ -162,17 +81,40 @@ def _profile(mesh, w_node, clamp, F, EI, L_beam, x0):
     return x, w, w_eb, rms
 
 
+def _result(method, mesh, w_node, clamp, tip, E_node, E_real, width, height, force, t0, steps=0) -> CantileverResult:
+    """The cantilever result of node deflections ``w_node`` (downward) against Euler-Bernoulli."""
+    L_beam = float(mesh.nodes[tip, 0].mean() - mesh.nodes[clamp, 0].mean())
+    EI = E_real * width * height**3 / 12.0
+    tip_eb = force * L_beam**3 / (3.0 * EI)
+    x, w, w_eb, rms = _profile(mesh, w_node, clamp, force, EI, L_beam, mesh.nodes[clamp, 0].mean())
+    tip_d = float(w_node[tip].mean())
+    return CantileverResult(
+        method,
+        E_node,
+        tip_d,
+        tip_eb,
+        tip_d / tip_eb - 1.0,
+        rms / tip_eb,
+        E_node * tip_d / tip_eb,
+        x.tolist(),
+        w.tolist(),
+        w_eb.tolist(),
+        time.perf_counter() - t0,
+        steps,
+    )
+
+
 def static_cantilever(
     E_node,
-    E_real=13.82e9,
-    width=0.26,
-    height=0.16,
-    length=2.6,
-    stations=31,
-    radius=0.006,
-    nu=0.167,
-    force=2500.0,
-    factor=3.0,
+    E_real=CANTILEVER.E_real,
+    width=THESIS.width,
+    height=THESIS.height,
+    length=THESIS.length,
+    stations=THESIS.stations,
+    radius=THESIS.node_radius,
+    nu=THESIS.internal.nu,
+    force=CANTILEVER.force,
+    factor=CANTILEVER.factor,
 ) -> CantileverResult:
     """Linear static solve of the clamped cantilever (all dofs of the first station fixed)."""
     t0 = time.perf_counter()
@@ -185,28 +127,55 @@ def static_cantilever(
     f[6 * tip + 2] = -force / len(tip)
     fixed = (6 * clamp[:, None] + np.arange(6)).ravel()
     u = solve_static(K, f, fixed)
-    w_node = -u[2::6]
-    L_beam = float(mesh.nodes[tip, 0].mean() - mesh.nodes[clamp, 0].mean())
-    EI = E_real * width * height**3 / 12.0
-    tip_eb = force * L_beam**3 / (3.0 * EI)
-    x, w, w_eb, rms = _profile(mesh, w_node, clamp, force, EI, L_beam, mesh.nodes[clamp, 0].mean())
-    tip_d = float(w_node[tip].mean())
-    return CantileverResult(
-        "static",
-        E_node,
-        tip_d,
-        tip_eb,
-        tip_d / tip_eb - 1.0,
-        rms / tip_eb,
-        E_node * tip_d / tip_eb,
-        x.tolist(),
-        w.tolist(),
-        w_eb.tolist(),
-        time.perf_counter() - t0,
-    )
+    return _result("static", mesh, -u[2::6], clamp, tip, E_node, E_real, width, height, force, t0)
 
 
-def analytic_modulus(E_real=13.82e9, width=0.26, height=0.16, radius=0.006) -> float:
+def dynamic_cantilever(
+    E_node,
+    rho=THESIS.internal.rho,
+    E_real=CANTILEVER.E_real,
+    width=THESIS.width,
+    height=THESIS.height,
+    length=THESIS.length,
+    stations=THESIS.stations,
+    radius=THESIS.node_radius,
+    nu=THESIS.internal.nu,
+    force=CANTILEVER.force,
+    factor=CANTILEVER.factor,
+    damping=0.8,
+    tol=2e-6,
+    max_time=30.0,
+    chunk_time=0.05,
+) -> CantileverResult:
+    """Cantilever of ``factor`` x the sleeper length, clamped at x = 0, ``force`` at the tip
+    (shared by the tip nodes, constant), no gravity, integrated with local damping until the tip
+    deflection changes by less than ``tol`` (relative) over ``chunk_time``."""
+    t0 = time.perf_counter()
+    mesh = cantilever_mesh(length, width, height, stations, radius, factor)
+    st = station_nodes(mesh)
+    clamp, tip = st[0], st[-1]
+    blocked = np.zeros(mesh.n_nodes, np.int64)
+    blocked[clamp] = CLAMPED
+    so = sleeper_only(mesh, rho, E_node, nu, damping=damping, gravity=(0.0, 0.0, 0.0), blocked=blocked)
+    so.cforce[tip, 2] = -force / len(tip)
+    z0 = so.bodies.pos[tip, 2].mean()
+    last = [np.inf]
+
+    def settled(s):
+        w = z0 - s.bodies.pos[tip, 2].mean()
+        done = abs(w - last[0]) < tol * abs(w) or s.clock[0] > max_time
+        last[0] = w
+        return done
+
+    n_chunk = max(1, int(chunk_time / so.params[P_DT]))
+    steps = run_sleeper_only(so, duration=max_time, chunk=n_chunk, on_chunk=settled)
+    w_node = mesh.nodes[:, 2] - so.bodies.pos[:, 2]
+    return _result("dynamic", mesh, w_node, clamp, tip, E_node, E_real, width, height, force, t0, int(steps))
+
+
+def analytic_modulus(
+    E_real=CANTILEVER.E_real, width=THESIS.width, height=THESIS.height, radius=THESIS.node_radius
+) -> float:
     """E_node ~ E_real (W H^3 / 12) / (4 pi R^2 (H/2)^2) (PHYSICS.md sec. 5)."""
     return E_real * width * height**3 / 12.0 / (4.0 * math.pi * radius**2 * (0.5 * height) ** 2)
 
@@ -235,16 +204,16 @@ class Calibration:
 
 
 def calibrate(
-    target_mass=74.63,
-    E_real=13.82e9,
-    width=0.26,
-    height=0.16,
-    length=2.6,
-    stations=31,
-    radius=0.006,
-    nu=0.167,
-    force=2500.0,
-    factor=3.0,
+    target_mass=CANTILEVER.target_mass,
+    E_real=CANTILEVER.E_real,
+    width=THESIS.width,
+    height=THESIS.height,
+    length=THESIS.length,
+    stations=THESIS.stations,
+    radius=THESIS.node_radius,
+    nu=THESIS.internal.nu,
+    force=CANTILEVER.force,
+    factor=CANTILEVER.factor,
     dynamic: bool = True,
     **dyn_kw,
 ) -> Calibration:
@@ -257,8 +226,6 @@ def calibrate(
     st = static_cantilever(trial.E_calibrated, E_real, width, height, length, stations, radius, nu, force, factor)
     dyn = None
     if dynamic:
-        from .model import dynamic_cantilever
-
         dyn = dynamic_cantilever(
             st.E_calibrated,
             rho=rho,

@@ -18,6 +18,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..config.models import Sleeper
+
+THESIS = Sleeper()  # prism_mesh's defaults: config/models.py's thesis sleeper
+
 
 class MeshError(ValueError):
     """A sleeper mesh that cannot be used; the message names the offending items."""
@@ -155,11 +159,11 @@ def orient_outward(nodes: np.ndarray, facets: np.ndarray) -> np.ndarray:
 
 
 def prism_mesh(
-    length: float = 2.6,
-    width: float = 0.26,
-    height: float = 0.16,
-    stations: int = 31,
-    radius: float = 0.006,
+    length: float = THESIS.length,
+    width: float = THESIS.width,
+    height: float = THESIS.height,
+    stations: int = THESIS.stations,
+    radius: float = THESIS.node_radius,
     centre=(0.0, 0.0, 0.0),
     symmetric: bool = True,
 ) -> SleeperMesh:

@@ -1,4 +1,4 @@
-"""Sleeper-aware runners: nodes + links alone (calibration) and coupled with a ballast Scene.
+"""The sleeper in a ballast Scene: its model, contact record, railhead loads and coupled runner.
 
 A sleeper node is a body with no spheres (dem.state); :func:`add_sleeper` appends the nodes to a
 Scene's bodies and returns a :class:`SleeperModel` holding the links, the prescribed loads and
@@ -11,24 +11,22 @@ rebuild and time-step logic, reused, not copied): before each rebuild the time-s
 from __future__ import annotations
 
 import math
-import time
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..dem import timestep
-from ..dem.advance_sleeper import advance_coupled, advance_sleeper_only
+from ..dem.advance_sleeper import advance_coupled
 from ..dem.contact.sleeper import MAXC, MAXF, WALL_LIKE, SleeperContacts, clear_history, contact_kext, find_candidates
 from ..dem.integrate import update_omega
 from ..dem.links import Links, Loads, make_links, no_loads
-from ..dem.state import NONFINITE, P_DT, P_SKIN, SPEED, Bodies
-from ..scene.assemble import make_bodies, make_spheres
-from ..scene.engine import InstabilityError, Scene, make_params, rebuild, run
-from .calibrate import CantileverResult, _profile, cantilever_mesh, network_stiffness
-from .mesh import SleeperMesh, node_masses, railhead_shares, station_nodes
+from ..dem.state import P_SKIN, Bodies
+from ..scene.assemble import make_bodies
+from ..scene.engine import Scene, rebuild, run
+from .mesh import THESIS, SleeperMesh, node_masses, railhead_shares
+from .stiffness import link_kext
 
 BLOCK_Y = 2  # bodies.blocked bit of the y translation
-CLAMPED = 1 | 2 | 4 | 8
+CLAMPED = 1 | 2 | 4 | 8  # bodies.blocked: every translation and the rotation
 
 
 @dataclass
@@ -72,29 +70,6 @@ class SleeperModel:
         )
 
 
-def link_kext(mesh: SleeperMesh, links: Links, mass, inertia) -> np.ndarray:
-    """(nn, 2) stiffness for the time step from the link network's stiffness matrix K.
-
-    Gershgorin on the mass-scaled K: omega_max^2 <= max_r sum_c |K_rc| / sqrt(M_r M_c). The
-    engine uses dt = safety sqrt(2) sqrt(m / K_b), so K_b = m max_(rows of b) (row sum) / 2
-    makes sqrt(2) sqrt(m / K_b) = 2 / omega_bound, the leapfrog limit (translation and rotation
-    rows separately, with mass m and inertia I).
-    """
-    K = network_stiffness(mesh.nodes, mesh.links, links.kn, links.ks, links.kr, links.ktw)
-    M = np.column_stack([mass, mass, mass, inertia[:, 0], inertia[:, 1], inertia[:, 2]]).ravel()
-    inv = 1.0 / np.sqrt(M)
-    try:
-        A = abs(K).multiply(inv[:, None]).multiply(inv[None, :])
-        rows = np.asarray(A.sum(axis=1)).ravel()
-    except AttributeError:
-        rows = (np.abs(K) * inv[:, None] * inv[None, :]).sum(axis=1)
-    rows = rows.reshape(-1, 6)
-    out = np.zeros((mesh.n_nodes, 2))
-    out[:, 0] = 0.5 * mass * rows[:, :3].max(axis=1)
-    out[:, 1] = 0.5 * inertia.min(axis=1) * rows[:, 3:].max(axis=1)
-    return out
-
-
 def node_bodies(mesh: SleeperMesh, rho: float, blocked: int = 0) -> Bodies:
     """Bodies for the nodes at rest, identity orientation, lumped mass (sleeper.node_masses)."""
     m, inertia = node_masses(mesh, rho)
@@ -108,12 +83,17 @@ def append_bodies(a: Bodies, b: Bodies) -> Bodies:
 
 
 def empty_contacts(mesh, node_body, ns, ext, cap=256, fcap=4096) -> SleeperContacts:
-    nn = mesh.n_nodes
+    """A contact record for ``mesh``'s nodes at ``node_body`` and ``ns`` spheres, nothing in contact."""
+    return _contacts(node_body, mesh.facets, mesh.facet_links, mesh.links, ns, ext, cap, fcap)
+
+
+def _contacts(node_body, facets, facet_links, links, ns, ext, cap, fcap) -> SleeperContacts:
+    nn = node_body.shape[0]
     return SleeperContacts(
         node_body=np.ascontiguousarray(node_body, np.int64),
-        facets=mesh.facets.copy(),
-        facet_links=mesh.facet_links.copy(),
-        links=mesh.links.copy(),
+        facets=facets.copy(),
+        facet_links=facet_links.copy(),
+        links=links.copy(),
         ext=np.asarray(ext, float),
         skin=np.zeros(1),
         ref_node_pos=np.zeros((nn, 3)),
@@ -171,7 +151,7 @@ def rebuild_candidates(bodies, spheres, sc: SleeperContacts, skin: float) -> Sle
 def empty_contacts_like(sc: SleeperContacts, cap: int, fcap: int) -> SleeperContacts:
     """Same mesh, history, node sums and last contacts, larger candidate capacity."""
     nn = sc.node_body.shape[0]
-    fresh = empty_contacts(_MeshView(sc), sc.node_body, sc.hist.shape[0], sc.ext, cap, fcap)
+    fresh = _contacts(sc.node_body, sc.facets, sc.facet_links, sc.links, sc.hist.shape[0], sc.ext, cap, fcap)
     n = int(sc.n_eval[0])
     for name in (
         "c_nodes",
@@ -199,35 +179,25 @@ def empty_contacts_like(sc: SleeperContacts, cap: int, fcap: int) -> SleeperCont
     )
 
 
-class _MeshView:
-    """The bits of a SleeperMesh that empty_contacts reads, from an existing record."""
-
-    def __init__(self, sc):
-        self.n_nodes = sc.node_body.shape[0]
-        self.facets = sc.facets
-        self.facet_links = sc.facet_links
-        self.links = sc.links
-
-
 def add_sleeper(
     scene: Scene,
     mesh: SleeperMesh,
-    rho=10245.0,
-    E=424e9,
-    nu=0.167,
+    rho=THESIS.internal.rho,
+    E=THESIS.internal.E,
+    nu=THESIS.internal.nu,
     coh_n=1e99,
     coh_s=1e99,
-    E_ext=51.409e9,
-    nu_ext=0.167,
-    mu_ext=0.7,
-    contact_radius="virtual_sphere",
+    E_ext=THESIS.external.E,
+    nu_ext=THESIS.external.nu,
+    mu_ext=THESIS.external.mu,
+    contact_radius=THESIS.contact_radius,
     theta_merge=30.0,
     block_y=True,
     offset=(0.0, 0.0, 0.0),
 ) -> SleeperModel:
     """Append the sleeper's nodes to ``scene.bodies`` (shifted by ``offset``) and build its model.
 
-    Defaults are the thesis values (PHYSICS.md sec. 1, 4). ``block_y`` blocks every node's y
+    Defaults are the thesis values (``config.models.Sleeper``). ``block_y`` blocks every node's y
     translation (the box test's boundary condition). ``theta_merge`` [deg]: contacts whose
     normals differ less are one contact (pfm_contacts step 3).
     """
@@ -318,190 +288,3 @@ def run_coupled(scene: Scene, model: SleeperModel, duration=None, steps=None, ch
     return run(scene, duration=duration, steps=steps, chunk=chunk, on_chunk=hook, advance=advance,
                rebuild_fn=lambda sc: rebuild_coupled(sc, model),
                needs_rebuild=lambda: model.contacts.skin[0] == 0.0)  # fmt: skip
-
-
-# --------------------------------------------------------------------------- sleeper alone
-
-
-@dataclass
-class SleeperOnly:
-    """Nodes + links with no ballast (cantilever, free vibration)."""
-
-    bodies: Bodies
-    spheres: object
-    model: SleeperModel
-    params: np.ndarray
-    clock: np.ndarray
-    step: np.ndarray
-    cforce: np.ndarray  # (nn, 3) constant extra node forces
-    ctorque: np.ndarray
-
-
-def sleeper_only(
-    mesh: SleeperMesh,
-    rho=10245.0,
-    E=424e9,
-    nu=0.167,
-    coh_n=1e99,
-    coh_s=1e99,
-    damping=0.2,
-    gravity=(0.0, 0.0, -9.81),
-    safety=0.7,
-    blocked=None,
-) -> SleeperOnly:
-    """A sleeper on its own; dt from the link network (Gershgorin bound), ``blocked`` (nn,) masks."""
-    nb = node_bodies(mesh, rho)
-    if blocked is not None:
-        nb.blocked[:] = blocked
-    node_body = np.arange(mesh.n_nodes, dtype=np.int64)
-    links = make_links(mesh.nodes, nb.quat, node_body, mesh.links, E, nu, mesh.radius, coh_n, coh_s)
-    nk = link_kext(mesh, links, nb.mass, nb.inertia)
-    nb.kext[:] = nk
-    model = SleeperModel(mesh, node_body, links, no_loads(), None, nk, dict(E=E, nu=nu, rho=rho))
-    sp = make_spheres(np.zeros(0, np.int64), np.zeros((0, 3)), np.zeros(0), np.zeros(0, np.int64))
-    params = make_params(damping=damping, gravity=gravity)
-    K = nb.kext.copy()
-    t_crit, _ = timestep.critical_step(nb.mass, nb.inertia, K)
-    params[P_DT] = safety * math.sqrt(2.0) * t_crit
-    nn = mesh.n_nodes
-    return SleeperOnly(nb, sp, model, params, np.zeros(1), np.zeros(1, np.int64), np.zeros((nn, 3)), np.zeros((nn, 3)))
-
-
-def run_sleeper_only(so: SleeperOnly, duration=None, steps=None, chunk=5000, on_chunk=None) -> int:
-    """Advance a SleeperOnly; ``on_chunk(so)`` may return True to stop."""
-    t_end = so.clock[0] + duration if duration is not None else np.inf
-    left = steps if steps is not None else np.iinfo(np.int64).max
-    done = 0
-    while left > 0 and so.clock[0] < t_end - 0.5 * so.params[P_DT]:
-        status, n, _ = advance_sleeper_only(
-            so.bodies,
-            so.model.links,
-            so.model.loads,
-            so.cforce,
-            so.ctorque,
-            so.params,
-            so.clock,
-            so.step,
-            min(chunk, left),
-            t_end,
-        )
-        done += n
-        left -= n
-        if status != 0:
-            what = {NONFINITE: "non-finite position or velocity", SPEED: "a node moves faster than v_limit"}
-            raise InstabilityError(
-                f"unstable sleeper run at step {int(so.step[0])}, t = {so.clock[0]:.6g} s, "
-                f"dt = {so.params[P_DT]:.3g} s: {what.get(status, f'status {status}')}; "
-                "lower the time-step safety factor or the load"
-            )
-        if on_chunk is not None and on_chunk(so):
-            break
-    return done
-
-
-def dynamic_cantilever(
-    E_node,
-    rho=10245.0,
-    E_real=13.82e9,
-    width=0.26,
-    height=0.16,
-    length=2.6,
-    stations=31,
-    radius=0.006,
-    nu=0.167,
-    force=2500.0,
-    factor=3.0,
-    damping=0.8,
-    tol=2e-6,
-    max_time=30.0,
-    chunk_time=0.05,
-) -> CantileverResult:
-    """Cantilever of ``factor`` x the sleeper length, clamped at x = 0, ``force`` at the tip
-    (shared by the tip nodes, constant), no gravity, integrated with local damping until the tip
-    deflection changes by less than ``tol`` (relative) over ``chunk_time``."""
-    t0 = time.perf_counter()
-    mesh = cantilever_mesh(length, width, height, stations, radius, factor)
-    st = station_nodes(mesh)
-    clamp, tip = st[0], st[-1]
-    blocked = np.zeros(mesh.n_nodes, np.int64)
-    blocked[clamp] = CLAMPED
-    so = sleeper_only(mesh, rho, E_node, nu, damping=damping, gravity=(0.0, 0.0, 0.0), blocked=blocked)
-    so.cforce[tip, 2] = -force / len(tip)
-    z0 = so.bodies.pos[tip, 2].mean()
-    last = [np.inf]
-
-    def settled(s):
-        w = z0 - s.bodies.pos[tip, 2].mean()
-        done = abs(w - last[0]) < tol * abs(w) or s.clock[0] > max_time
-        last[0] = w
-        return done
-
-    n_chunk = max(1, int(chunk_time / so.params[P_DT]))
-    steps = run_sleeper_only(so, duration=max_time, chunk=n_chunk, on_chunk=settled)
-    w_node = mesh.nodes[:, 2] - so.bodies.pos[:, 2]
-    L_beam = float(mesh.nodes[tip, 0].mean() - mesh.nodes[clamp, 0].mean())
-    EI = E_real * width * height**3 / 12.0
-    tip_eb = force * L_beam**3 / (3.0 * EI)
-    x, w, w_eb, rms = _profile(mesh, w_node, clamp, force, EI, L_beam, mesh.nodes[clamp, 0].mean())
-    tip_d = float(w_node[tip].mean())
-    return CantileverResult(
-        "dynamic",
-        E_node,
-        tip_d,
-        tip_eb,
-        tip_d / tip_eb - 1.0,
-        rms / tip_eb,
-        E_node * tip_d / tip_eb,
-        x.tolist(),
-        w.tolist(),
-        w_eb.tolist(),
-        time.perf_counter() - t0,
-        int(steps),
-    )
-
-
-# --------------------------------------------------------------------------- checkpoints
-
-_SAVED_CONTACT_FIELDS = SleeperContacts._fields
-
-
-def sleeper_arrays(model: SleeperModel) -> dict:
-    """Flat {name: array} of everything a SleeperModel needs to resume (for the checkpoint's
-    ``extra`` group): mesh, links with their state, loads, the contact record with its shear
-    history and last contacts (so the first time step after a restore sees them too)."""
-    out = {
-        f"mesh.{k}": np.asarray(getattr(model.mesh, k))
-        for k in ("nodes", "links", "facets", "facet_links", "link_facets")
-    }
-    out["mesh.radius"] = np.array(model.mesh.radius)
-    out["node_body"] = model.node_body
-    out["node_kext"] = model.node_kext
-    out.update({f"links.{k}": v for k, v in model.links._asdict().items()})
-    out.update({f"loads.{k}": v for k, v in model.loads._asdict().items()})
-    if model.contacts is not None:
-        out.update({f"contacts.{k}": getattr(model.contacts, k) for k in _SAVED_CONTACT_FIELDS})
-    for group, d in (("internal", model.internal), ("external", model.external)):
-        for k, v in d.items():
-            out[f"{group}.{k}"] = np.array(v)
-    return out
-
-
-def sleeper_from_arrays(arrays: dict) -> SleeperModel:
-    """Inverse of :func:`sleeper_arrays`."""
-    a = {k: np.asarray(v) for k, v in arrays.items()}
-    mesh = SleeperMesh(
-        a["mesh.nodes"],
-        a["mesh.links"],
-        a["mesh.facets"],
-        float(a["mesh.radius"]),
-        a["mesh.facet_links"],
-        a["mesh.link_facets"],
-    )
-    links = Links(**{k: a[f"links.{k}"].copy() for k in Links._fields})
-    loads = Loads(**{k: a[f"loads.{k}"].copy() for k in Loads._fields})
-    internal = {k[9:]: a[k].item() for k in a if k.startswith("internal.")}
-    external = {k[9:]: a[k].item() for k in a if k.startswith("external.")}
-    sc = None
-    if "contacts.hist" in a:
-        sc = SleeperContacts(**{k: a[f"contacts.{k}"].copy() for k in _SAVED_CONTACT_FIELDS})
-    return SleeperModel(mesh, a["node_body"].copy(), links, loads, sc, a["node_kext"].copy(), internal, external)

@@ -17,7 +17,6 @@ from ..config.models import RunConfig
 from ..config.phases import PHASES, phase_spec
 
 ID_LENGTH = 12
-UPSTREAM = {"bed": None, "placement": "bed", "load": "placement"}
 
 
 def canonical_json(obj: Any) -> str:

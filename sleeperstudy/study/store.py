@@ -16,9 +16,11 @@ States: ``pending`` (no folder or no status), ``running`` (a live process holds 
 from __future__ import annotations
 
 import json
+import math
 import os
 import socket
 import time
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -50,6 +52,27 @@ def _read_json(path: Path) -> dict | None:
         return json.loads(Path(path).read_text(encoding="utf-8"))
     except (OSError, ValueError):
         return None
+
+
+def jsonable(obj: Any) -> Any:
+    """Convert numpy scalars/arrays and paths in a summary to plain JSON values."""
+    if isinstance(obj, Mapping):
+        return {str(k): jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [jsonable(v) for v in obj]
+    if isinstance(obj, Path):
+        return str(obj)
+    if hasattr(obj, "tolist"):
+        return jsonable(obj.tolist())
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    return obj
+
+
+def one_line(err: BaseException) -> str:
+    """An exception as the one line a ``failed`` status records."""
+    text = " ".join(str(err).split()) or type(err).__name__
+    return f"{type(err).__name__}: {text}" if not isinstance(err, RuntimeError | ValueError) else text
 
 
 def _pid_alive(pid: int) -> bool:
@@ -106,6 +129,26 @@ class RunStore:
         previous = _read_json(folder / STATUS_FILE) or {}
         self._mark(key, "running", attempts=int(previous.get("attempts", 0)) + 1)
         return folder
+
+    def run(self, key: str, spec: dict, fn: Callable[[Path, ProgressWriter], dict | None]) -> dict:
+        """Run ``fn(folder, progress)`` under the store's protocol; its summary (JSON values).
+
+        :meth:`begin`, then ``fn`` with a :class:`ProgressWriter` on the run folder; a clean
+        stop (Ctrl-C, ``SystemExit``) marks the run ``interrupted`` and an exception ``failed``
+        with a one-line reason (both re-raised); otherwise :meth:`finish` with the summary.
+        """
+        folder = self.begin(key, spec)
+        try:
+            summary = fn(folder, ProgressWriter(folder))
+        except (KeyboardInterrupt, SystemExit):
+            self.interrupt(key)
+            raise
+        except Exception as err:
+            self.fail(key, one_line(err))
+            raise
+        summary = jsonable(summary or {})
+        self.finish(key, summary)
+        return summary
 
     def finish(self, key: str, summary: dict) -> None:
         """Write ``summary.json``, then (last) the ``done`` status."""

@@ -6,7 +6,6 @@ Dask and SLURM array tasks write exactly the same files.
 
 from __future__ import annotations
 
-import math
 import os
 import sys
 import time
@@ -15,7 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from .graph import node_from_payload
-from .store import ProgressWriter, RunStore
+from .store import RunStore, one_line
 
 PhaseRunners = Mapping[str, Callable[..., dict]]
 
@@ -50,11 +49,6 @@ def limit_threads(threads: int | None, import_numba: bool) -> None:
     import numba
 
     numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
-
-
-def _one_line(err: BaseException) -> str:
-    text = " ".join(str(err).split()) or type(err).__name__
-    return f"{type(err).__name__}: {text}" if not isinstance(err, RuntimeError | ValueError) else text
 
 
 def execute_node(
@@ -97,40 +91,19 @@ def execute_node(
     config = node.config
     if threads:
         config = config.model_copy(update={"numerics": config.numerics.model_copy(update={"threads": threads})})
-    folder = store.begin(key, node.spec)
-    progress = ProgressWriter(folder)
     start = time.time()
-    try:
+
+    def call(folder: Path, progress) -> dict | None:
         func = runners[node.phase]
         if node.parent is None:
-            summary = func(config, folder, progress=progress)
-        else:
-            summary = func(config, folder, store.run_dir(node.parent), progress=progress)
-    except (KeyboardInterrupt, SystemExit):
-        store.interrupt(key)
-        raise
-    except Exception as err:  # noqa: BLE001 - every failure becomes a one-line status
-        message = _one_line(err)
-        store.fail(key, message)
-        raise RunFailed(key, message) from None
-    summary = _jsonable(summary or {})
-    store.finish(key, summary)
+            return func(config, folder, progress=progress)
+        return func(config, folder, store.run_dir(node.parent), progress=progress)
+
+    try:
+        summary = store.run(key, node.spec, call)
+    except Exception as err:  # noqa: BLE001 - every failure is a one-line status (RunStore.run wrote it)
+        raise RunFailed(key, one_line(err)) from None
     return {"key": key, "state": "done", "summary": summary, "wall_s": time.time() - start}
-
-
-def _jsonable(obj: Any) -> Any:
-    """Convert numpy scalars/arrays and paths in a summary to plain JSON values."""
-    if isinstance(obj, Mapping):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, Path):
-        return str(obj)
-    if hasattr(obj, "tolist"):
-        return _jsonable(obj.tolist())
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    return obj
 
 
 def run_payload_file(path: str, index: int, store_root: str, threads: int | None = None) -> dict:

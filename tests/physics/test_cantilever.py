@@ -12,16 +12,11 @@ import math
 import numpy as np
 import pytest
 
-from sleeperstudy.sleeper.calibrate import (
-    analytic_modulus,
-    cantilever_mesh,
-    link_stiffness_values,
-    network_stiffness,
-    solve_static,
-    static_cantilever,
-)
+from sleeperstudy.sleeper.calibrate import analytic_modulus, cantilever_mesh, dynamic_cantilever, static_cantilever
 from sleeperstudy.sleeper.mesh import node_masses, station_nodes
-from sleeperstudy.sleeper.model import CLAMPED, dynamic_cantilever, run_sleeper_only, sleeper_only
+from sleeperstudy.sleeper.model import CLAMPED
+from sleeperstudy.sleeper.standalone import run_sleeper_only, sleeper_only
+from sleeperstudy.sleeper.stiffness import link_stiffness_values, network_stiffness, solve_static
 
 EI_REAL = 13.82e9 * 0.26 * 0.16**3 / 12.0
 TIP_EB = 2500.0 * 7.8**3 / (3.0 * EI_REAL)

@@ -153,17 +153,20 @@ def test_sliding_under_constant_load():
     np.testing.assert_allclose(ft[late], mu * fn[late], rtol=1e-6)
 
 
-def test_checkpoint_round_trip_resumes_identically():
-    """sleeper_arrays / sleeper_from_arrays: a restored model continues bit-identically."""
+def test_checkpoint_round_trip_resumes_identically(tmp_path):
+    """The production path (sleeper.persist through a checkpoint file's ``extra`` groups): a
+    restored model continues bit-identically."""
     import copy
 
-    from sleeperstudy.sleeper.model import sleeper_arrays, sleeper_from_arrays
+    from sleeperstudy.io.checkpoint import load_checkpoint, save_checkpoint
+    from sleeperstudy.sleeper.persist import model_from_extra, model_to_extra
 
     numba.set_num_threads(1)
     scene, model = _bed_with_sleeper(load=5000.0, gap=0.0)
     run_coupled(scene, model, steps=200, chunk=100)
     saved_scene = copy.deepcopy(scene)
-    restored = sleeper_from_arrays({k: np.array(v) for k, v in sleeper_arrays(model).items()})
+    save_checkpoint(tmp_path / "checkpoint.h5", scene, "{}", "placement", "test", extra=model_to_extra(model))
+    restored = model_from_extra(load_checkpoint(tmp_path / "checkpoint.h5")[1]["extra"])
     for sc in (scene, saved_scene):  # as after load_checkpoint: lists and dt are rebuilt
         sc.rebuilds[0] = 0
     run_coupled(scene, model, steps=200, chunk=100)

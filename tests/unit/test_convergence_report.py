@@ -15,7 +15,7 @@ sys.path.insert(0, str(Path(__file__).parents[1]))
 import study_fakes  # noqa: E402
 
 from sleeperstudy.config.study import load_study  # noqa: E402
-from sleeperstudy.convergence.runs import find_results, study_upstream_walls, write_result  # noqa: E402
+from sleeperstudy.convergence.study import find_results, study_upstream_walls, write_result  # noqa: E402
 from sleeperstudy.io.netcdf import build_dataset  # noqa: E402
 from sleeperstudy.report import make_report  # noqa: E402
 from sleeperstudy.report.convergence_metrics import ERRORS, recommend  # noqa: E402

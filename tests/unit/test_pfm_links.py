@@ -5,8 +5,8 @@ import pytest
 
 from sleeperstudy.dem.links import BROKEN, COHESION_LOST, link_forces, load_signal, make_links, rotation_vector
 from sleeperstudy.scene.assemble import make_bodies
-from sleeperstudy.sleeper.calibrate import link_blocks, link_stiffness_values, network_stiffness
 from sleeperstudy.sleeper.mesh import node_masses, prism_mesh
+from sleeperstudy.sleeper.stiffness import link_blocks, link_stiffness_values, network_stiffness
 
 
 def _quat_from_rotvec(v):
@@ -73,7 +73,7 @@ def test_stiffness_formulas():
 def test_kernel_linearisation_is_the_frame_element():
     """Finite-difference Jacobian of the kernel == the assembled Euler-Bernoulli stiffness matrix."""
     mesh, bodies, links = _setup()
-    K = network_stiffness(mesh.nodes, mesh.links, links.kn, links.ks, links.kr, links.ktw, dense=True)
+    K = network_stiffness(mesh.nodes, mesh.links, links.kn, links.ks, links.kr, links.ktw).toarray()
     n = 6 * mesh.n_nodes
     rng = np.random.default_rng(1)
     h = 1e-8
@@ -94,7 +94,7 @@ def test_element_matrix_symmetric_and_rigid_modes():
     mesh, bodies, links = _setup()
     Ke = link_blocks(mesh.nodes, mesh.links, links.kn, links.ks, links.kr, links.ktw)
     np.testing.assert_allclose(Ke, np.transpose(Ke, (0, 2, 1)), atol=1e-6 * np.abs(Ke).max())
-    K = network_stiffness(mesh.nodes, mesh.links, links.kn, links.ks, links.kr, links.ktw, dense=True)
+    K = network_stiffness(mesh.nodes, mesh.links, links.kn, links.ks, links.kr, links.ktw).toarray()
     # a small rigid rotation about z through the origin: u = theta x x, theta on every node
     th = np.array([0.0, 0.0, 1.0])
     u = np.zeros((mesh.n_nodes, 6))
