@@ -24,7 +24,7 @@ import numpy as np
 from sleeperstudy.dem._jit import set_threads
 from sleeperstudy.scene import engine
 from sleeperstudy.sleeper.calibrate import cantilever_mesh, dynamic_cantilever, static_cantilever
-from sleeperstudy.sleeper.mesh import prism_mesh, station_nodes
+from sleeperstudy.sleeper.mesh import THESIS, prism_mesh, station_nodes
 from sleeperstudy.sleeper.model import CLAMPED, add_sleeper, railhead_loads, run_coupled
 from sleeperstudy.sleeper.standalone import run_sleeper_only, sleeper_only
 
@@ -41,7 +41,7 @@ def _median_time(fn, repeats=5):
 def bench_cantilever(stations_per_sleeper=(16, 31, 61), steps=4000) -> list[dict]:
     rows = []
     for s in stations_per_sleeper:
-        mesh = cantilever_mesh(stations=s)
+        mesh = cantilever_mesh(THESIS.model_copy(update={"stations": s}))
         blocked = np.zeros(mesh.n_nodes, np.int64)
         blocked[station_nodes(mesh)[0]] = CLAMPED
         so = sleeper_only(mesh, gravity=(0, 0, 0), blocked=blocked)

@@ -41,7 +41,11 @@ def calibrate_command(
             raise ValueError("target mass, E_real, width, height, length, node radius and force must be > 0")
         if node_radius >= 0.5 * min(width, height):
             raise ValueError(f"node radius {node_radius} m must be below half the width and height")
-        cal = calibrate(target_mass, e_real, width, height, length, stations, node_radius, nu, force, dynamic=dynamic)
+        internal = _S.internal.model_copy(update={"nu": nu})
+        sleeper = _S.model_copy(update=dict(length=length, width=width, height=height, stations=stations,
+                                            node_radius=node_radius, internal=internal))  # fmt: skip
+        cantilever = _C.model_copy(update=dict(target_mass=target_mass, E_real=e_real, force=force))
+        cal = calibrate(sleeper, cantilever, dynamic=dynamic)
         data = cal.asdict()
         if out:
             path = Path(out)

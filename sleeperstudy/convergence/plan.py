@@ -109,9 +109,8 @@ def sleeper_for_stations(base: RunConfig, stations: int) -> dict[str, float]:
         return {"rho": s.internal.rho, "E": s.internal.E}
     m0 = float(node_masses(prism_mesh(s.length, s.width, s.height, s.stations, s.node_radius), s.internal.rho)[0].sum())
     rho = density_for_mass(prism_mesh(s.length, s.width, s.height, stations, s.node_radius), m0)
-    geo = dict(width=s.width, height=s.height, length=s.length, radius=s.node_radius, nu=s.internal.nu)
-    tip0 = static_cantilever(s.internal.E, stations=s.stations, **geo).tip
-    tip = static_cantilever(s.internal.E, stations=stations, **geo).tip
+    tip0 = static_cantilever(s.internal.E, s).tip
+    tip = static_cantilever(s.internal.E, s.model_copy(update={"stations": stations})).tip
     return {"rho": rho, "E": s.internal.E * tip / tip0}
 
 

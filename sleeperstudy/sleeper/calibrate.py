@@ -25,7 +25,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from ..config.models import Cantilever
+from ..config.models import Cantilever, Sleeper
 from ..dem.state import P_DT
 from .mesh import THESIS, SleeperMesh, density_for_mass, node_masses, prism_mesh, station_nodes
 from .model import CLAMPED
@@ -53,21 +53,16 @@ class CantileverResult:
     steps: int = 0
 
 
-def cantilever_mesh(
-    length=THESIS.length,
-    width=THESIS.width,
-    height=THESIS.height,
-    stations=THESIS.stations,
-    radius=THESIS.node_radius,
-    factor=CANTILEVER.factor,
-) -> SleeperMesh:
+def cantilever_mesh(sleeper: Sleeper = THESIS, factor: float = CANTILEVER.factor) -> SleeperMesh:
     """The calibration cantilever: ``factor`` x the sleeper length, the same node spacing."""
-    segments = (stations - 1) * factor
+    s = sleeper
+    segments = (s.stations - 1) * factor
     if abs(segments - round(segments)) > 1e-9:
-        raise ValueError(f"factor {factor} x {stations - 1} segments is not an integer")
+        raise ValueError(f"factor {factor} x {s.stations - 1} segments is not an integer")
     return prism_mesh(
-        factor * length, width, height, int(round(segments)) + 1, radius, centre=(0.5 * factor * length, 0, 0)
-    )
+        factor * s.length, s.width, s.height, int(round(segments)) + 1, s.node_radius,
+        centre=(0.5 * factor * s.length, 0, 0),
+    )  # fmt: skip
 
 
 def _profile(mesh, w_node, clamp, F, EI, L_beam, x0):
@@ -81,10 +76,11 @@ def _profile(mesh, w_node, clamp, F, EI, L_beam, x0):
     return x, w, w_eb, rms
 
 
-def _result(method, mesh, w_node, clamp, tip, E_node, E_real, width, height, force, t0, steps=0) -> CantileverResult:
+def _result(method, mesh, w_node, clamp, tip, E_node, sleeper, cantilever, t0, steps=0) -> CantileverResult:
     """The cantilever result of node deflections ``w_node`` (downward) against Euler-Bernoulli."""
+    force = cantilever.force
     L_beam = float(mesh.nodes[tip, 0].mean() - mesh.nodes[clamp, 0].mean())
-    EI = E_real * width * height**3 / 12.0
+    EI = cantilever.E_real * sleeper.width * sleeper.height**3 / 12.0
     tip_eb = force * L_beam**3 / (3.0 * EI)
     x, w, w_eb, rms = _profile(mesh, w_node, clamp, force, EI, L_beam, mesh.nodes[clamp, 0].mean())
     tip_d = float(w_node[tip].mean())
@@ -104,44 +100,27 @@ def _result(method, mesh, w_node, clamp, tip, E_node, E_real, width, height, for
     )
 
 
-def static_cantilever(
-    E_node,
-    E_real=CANTILEVER.E_real,
-    width=THESIS.width,
-    height=THESIS.height,
-    length=THESIS.length,
-    stations=THESIS.stations,
-    radius=THESIS.node_radius,
-    nu=THESIS.internal.nu,
-    force=CANTILEVER.force,
-    factor=CANTILEVER.factor,
-) -> CantileverResult:
-    """Linear static solve of the clamped cantilever (all dofs of the first station fixed)."""
+def static_cantilever(E_node, sleeper: Sleeper = THESIS, cantilever: Cantilever = CANTILEVER) -> CantileverResult:
+    """Linear static solve of the clamped cantilever (all dofs of the first station fixed) of
+    ``sleeper``'s section, stations and node material's Poisson ratio."""
     t0 = time.perf_counter()
-    mesh = cantilever_mesh(length, width, height, stations, radius, factor)
-    kn, ks, kr, ktw = link_stiffness_values(mesh, E_node, nu)
+    mesh = cantilever_mesh(sleeper, cantilever.factor)
+    kn, ks, kr, ktw = link_stiffness_values(mesh, E_node, sleeper.internal.nu)
     K = network_stiffness(mesh.nodes, mesh.links, kn, ks, kr, ktw)
     st = station_nodes(mesh)
     clamp, tip = st[0], st[-1]
     f = np.zeros(6 * mesh.n_nodes)
-    f[6 * tip + 2] = -force / len(tip)
+    f[6 * tip + 2] = -cantilever.force / len(tip)
     fixed = (6 * clamp[:, None] + np.arange(6)).ravel()
     u = solve_static(K, f, fixed)
-    return _result("static", mesh, -u[2::6], clamp, tip, E_node, E_real, width, height, force, t0)
+    return _result("static", mesh, -u[2::6], clamp, tip, E_node, sleeper, cantilever, t0)
 
 
 def dynamic_cantilever(
     E_node,
-    rho=THESIS.internal.rho,
-    E_real=CANTILEVER.E_real,
-    width=THESIS.width,
-    height=THESIS.height,
-    length=THESIS.length,
-    stations=THESIS.stations,
-    radius=THESIS.node_radius,
-    nu=THESIS.internal.nu,
-    force=CANTILEVER.force,
-    factor=CANTILEVER.factor,
+    sleeper: Sleeper = THESIS,
+    cantilever: Cantilever = CANTILEVER,
+    rho: float | None = None,
     damping=0.8,
     tol=2e-6,
     max_time=30.0,
@@ -149,14 +128,16 @@ def dynamic_cantilever(
 ) -> CantileverResult:
     """Cantilever of ``factor`` x the sleeper length, clamped at x = 0, ``force`` at the tip
     (shared by the tip nodes, constant), no gravity, integrated with local damping until the tip
-    deflection changes by less than ``tol`` (relative) over ``chunk_time``."""
+    deflection changes by less than ``tol`` (relative) over ``chunk_time``. Node density ``rho``
+    (default: ``sleeper``'s node material's)."""
     t0 = time.perf_counter()
-    mesh = cantilever_mesh(length, width, height, stations, radius, factor)
+    mesh = cantilever_mesh(sleeper, cantilever.factor)
+    force, rho = cantilever.force, sleeper.internal.rho if rho is None else rho
     st = station_nodes(mesh)
     clamp, tip = st[0], st[-1]
     blocked = np.zeros(mesh.n_nodes, np.int64)
     blocked[clamp] = CLAMPED
-    so = sleeper_only(mesh, rho, E_node, nu, damping=damping, gravity=(0.0, 0.0, 0.0), blocked=blocked)
+    so = sleeper_only(mesh, rho, E_node, sleeper.internal.nu, damping=damping, gravity=(0.0, 0.0, 0.0), blocked=blocked)
     so.cforce[tip, 2] = -force / len(tip)
     z0 = so.bodies.pos[tip, 2].mean()
     last = [np.inf]
@@ -170,13 +151,12 @@ def dynamic_cantilever(
     n_chunk = max(1, int(chunk_time / so.params[P_DT]))
     steps = run_sleeper_only(so, duration=max_time, chunk=n_chunk, on_chunk=settled)
     w_node = mesh.nodes[:, 2] - so.bodies.pos[:, 2]
-    return _result("dynamic", mesh, w_node, clamp, tip, E_node, E_real, width, height, force, t0, int(steps))
+    return _result("dynamic", mesh, w_node, clamp, tip, E_node, sleeper, cantilever, t0, int(steps))
 
 
-def analytic_modulus(
-    E_real=CANTILEVER.E_real, width=THESIS.width, height=THESIS.height, radius=THESIS.node_radius
-) -> float:
+def analytic_modulus(sleeper: Sleeper = THESIS, cantilever: Cantilever = CANTILEVER) -> float:
     """E_node ~ E_real (W H^3 / 12) / (4 pi R^2 (H/2)^2) (PHYSICS.md sec. 5)."""
+    E_real, width, height, radius = cantilever.E_real, sleeper.width, sleeper.height, sleeper.node_radius
     return E_real * width * height**3 / 12.0 / (4.0 * math.pi * radius**2 * (0.5 * height) ** 2)
 
 
@@ -204,52 +184,28 @@ class Calibration:
 
 
 def calibrate(
-    target_mass=CANTILEVER.target_mass,
-    E_real=CANTILEVER.E_real,
-    width=THESIS.width,
-    height=THESIS.height,
-    length=THESIS.length,
-    stations=THESIS.stations,
-    radius=THESIS.node_radius,
-    nu=THESIS.internal.nu,
-    force=CANTILEVER.force,
-    factor=CANTILEVER.factor,
-    dynamic: bool = True,
-    **dyn_kw,
+    sleeper: Sleeper = THESIS, cantilever: Cantilever = CANTILEVER, dynamic: bool = True, **dyn_kw
 ) -> Calibration:
-    """Node density and modulus three ways (analytic, static, dynamic at E_static)."""
-    mesh = prism_mesh(length, width, height, stations, radius)
-    rho = density_for_mass(mesh, target_mass)
+    """Node density and modulus three ways (analytic, static, dynamic at E_static) for
+    ``sleeper``'s geometry and node Poisson ratio and ``cantilever``'s mass, E_real and load."""
+    s, c = sleeper, cantilever
+    mesh = prism_mesh(s.length, s.width, s.height, s.stations, s.node_radius)
+    rho = density_for_mass(mesh, c.target_mass)
     mass = float(node_masses(mesh, rho)[0].sum())
-    e_an = analytic_modulus(E_real, width, height, radius)
-    trial = static_cantilever(e_an, E_real, width, height, length, stations, radius, nu, force, factor)
-    st = static_cantilever(trial.E_calibrated, E_real, width, height, length, stations, radius, nu, force, factor)
-    dyn = None
-    if dynamic:
-        dyn = dynamic_cantilever(
-            st.E_calibrated,
-            rho=rho,
-            E_real=E_real,
-            width=width,
-            height=height,
-            length=length,
-            stations=stations,
-            radius=radius,
-            nu=nu,
-            force=force,
-            factor=factor,
-            **dyn_kw,
-        )
+    e_an = analytic_modulus(s, c)
+    trial = static_cantilever(e_an, s, c)
+    st = static_cantilever(trial.E_calibrated, s, c)
+    dyn = dynamic_cantilever(st.E_calibrated, s, c, rho=rho, **dyn_kw) if dynamic else None
     return Calibration(
-        target_mass,
+        c.target_mass,
         rho,
         mass,
-        E_real,
-        width,
-        height,
-        length,
-        stations,
-        radius,
+        c.E_real,
+        s.width,
+        s.height,
+        s.length,
+        s.stations,
+        s.node_radius,
         e_an,
         st.E_calibrated,
         None if dyn is None else dyn.E_calibrated,

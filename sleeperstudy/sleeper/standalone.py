@@ -42,19 +42,18 @@ def sleeper_only(
     rho=THESIS.internal.rho,
     E=THESIS.internal.E,
     nu=THESIS.internal.nu,
-    coh_n=1e99,
-    coh_s=1e99,
     damping=0.2,
     gravity=(0.0, 0.0, -9.81),
     safety=0.7,
     blocked=None,
 ) -> SleeperOnly:
-    """A sleeper on its own; dt from the link network (Gershgorin bound), ``blocked`` (nn,) masks."""
+    """A sleeper on its own, its links without a cohesion limit; dt from the link network
+    (Gershgorin bound), ``blocked`` (nn,) masks."""
     nb = node_bodies(mesh, rho)
     if blocked is not None:
         nb.blocked[:] = blocked
     node_body = np.arange(mesh.n_nodes, dtype=np.int64)
-    links = make_links(mesh.nodes, nb.quat, node_body, mesh.links, E, nu, mesh.radius, coh_n, coh_s)
+    links = make_links(mesh.nodes, nb.quat, node_body, mesh.links, E, nu, mesh.radius)
     nk = link_kext(mesh, links, nb.mass, nb.inertia)
     nb.kext[:] = nk
     model = SleeperModel(mesh, node_body, links, no_loads(), None, nk, dict(E=E, nu=nu, rho=rho))

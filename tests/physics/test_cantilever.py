@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from sleeperstudy.sleeper.calibrate import analytic_modulus, cantilever_mesh, dynamic_cantilever, static_cantilever
-from sleeperstudy.sleeper.mesh import node_masses, station_nodes
+from sleeperstudy.sleeper.mesh import THESIS, node_masses, station_nodes
 from sleeperstudy.sleeper.model import CLAMPED
 from sleeperstudy.sleeper.standalone import run_sleeper_only, sleeper_only
 from sleeperstudy.sleeper.stiffness import link_stiffness_values, network_stiffness, solve_static
@@ -41,7 +41,7 @@ def test_static_tip_and_profile():
 def test_mesh_resolution_converges():
     """16, 31 and 61 stations per 2.6 m (46, 91, 181 on the cantilever) give the same tip within
     0.5 % and the differences shrink towards the thesis's 31 (thesis sec. 3.3.2)."""
-    tips = {s: static_cantilever(424e9, stations=s).tip for s in (16, 31, 61)}
+    tips = {s: static_cantilever(424e9, THESIS.model_copy(update={"stations": s})).tip for s in (16, 31, 61)}
     for s, tip in tips.items():
         assert abs(tip / TIP_EB - 1.0) < 0.005, (s, tip)
     assert abs(tips[61] - tips[31]) / TIP_EB < 0.005

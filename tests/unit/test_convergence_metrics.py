@@ -200,9 +200,9 @@ def test_stations_levels_keep_the_sleeper_mass_and_bending_stiffness():
     base = preset("small")
     s = base.sleeper
     m0 = node_masses(prism_mesh(s.length, s.width, s.height, s.stations, s.node_radius), s.internal.rho)[0].sum()
-    tip0 = static_cantilever(s.internal.E, stations=s.stations).tip
+    tip0 = static_cantilever(s.internal.E, s).tip
     for n in (9, 61):
         mat = sleeper_for_stations(base, n)
         m = node_masses(prism_mesh(s.length, s.width, s.height, n, s.node_radius), mat["rho"])[0].sum()
         assert m == pytest.approx(m0, rel=1e-12)
-        assert static_cantilever(mat["E"], stations=n).tip == pytest.approx(tip0, rel=1e-9)
+        assert static_cantilever(mat["E"], s.model_copy(update={"stations": n})).tip == pytest.approx(tip0, rel=1e-9)
