@@ -112,7 +112,8 @@ def convergence_command(
     """Run one scenario at several levels of each accuracy knob against its finest level; per level the
     wall time and the error of the key outputs, a recommendation for an error budget."""
     with clean_errors():
-        from ..convergence.study import DEFAULT_KNOBS, parse_levels, run_convergence
+        from ..convergence.plan import DEFAULT_KNOBS, parse_levels
+        from ..convergence.study import run_convergence
         from .phase_cmds import _config, parse_sets
 
         if seed < 0:

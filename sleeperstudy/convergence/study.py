@@ -3,7 +3,7 @@
 ``run_convergence`` runs one scenario (a preset, a bed seed, ``loading.cycles``) at several
 levels of each knob and compares the key outputs of every level with those of the knob's
 finest level, the reference. Orchestration only: every run is an ordinary phase run in the
-run store (reruns skip finished runs), and every number comes from ``pipeline.read_results``
+run store (reruns skip finished runs), and every number comes from ``io.results.read_results``
 and the phase summaries.
 
 Knobs, by the phase they first change:
@@ -81,13 +81,9 @@ from .plan import (
     MESH_KNOBS,
     SCOPES,
     ConvergenceError,
-    Knob,
     Level,
     floor_level,
-    parse_levels,
     plan,
-    sleeper_for_stations,
-    variant,
 )
 from .runs import (
     chain_keys,
@@ -101,11 +97,6 @@ from .runs import (
     wall_time,
 )
 from .warmup import warm_up
-
-__all__ = [  # the plan's names stay importable from here (the CLI and the tests use them)
-    "DEFAULT_KNOBS", "KNOBS", "ConvergenceError", "Knob", "Level", "parse_levels", "plan", "run_convergence",
-    "sleeper_for_stations", "variant", "find_results", "study_upstream_walls", "write_result",
-]  # fmt: skip
 
 
 def _run_row(lv: Level, store, log) -> tuple[dict, dict | None]:

@@ -79,7 +79,7 @@ def case_numbers(case: Case) -> dict[str, float]:
 
 
 def shape_numbers(case: Case) -> dict[str, float]:
-    """W shape of the bottom profile at the last minimum and the last maximum (scene.profile_shape)."""
+    """W shape of the bottom profile at the last minimum and the last maximum (sleeper.profile_shape)."""
     out: dict[str, float] = {}
     rx = case.data.attrs.get("railhead_x_m")
     x = station_axis(case.data, "x", "deflection_x")

@@ -199,7 +199,7 @@ def add_sleeper(
 
     Defaults are the thesis values (``config.models.Sleeper``). ``block_y`` blocks every node's y
     translation (the box test's boundary condition). ``theta_merge`` [deg]: contacts whose
-    normals differ less are one contact (pfm_contacts step 3).
+    normals differ less are one contact (dem.contact.sleeper step 3).
     """
     if contact_radius not in ("virtual_sphere", "wall_like"):
         raise ValueError(f"contact_radius {contact_radius!r}: expected 'virtual_sphere' or 'wall_like'")

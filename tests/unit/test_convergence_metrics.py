@@ -10,7 +10,7 @@ import pytest
 from scipy import stats
 
 from sleeperstudy.config.models import preset
-from sleeperstudy.convergence.study import KNOBS, ConvergenceError, parse_levels, plan, sleeper_for_stations
+from sleeperstudy.convergence.plan import KNOBS, ConvergenceError, parse_levels, plan, sleeper_for_stations
 from sleeperstudy.report.convergence import pareto_front
 from sleeperstudy.report.convergence_metrics import (
     bed_count_table,

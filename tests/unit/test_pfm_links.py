@@ -1,4 +1,4 @@
-"""dem.pfm_links: the beam-link kernel against its linearisation and basic invariants."""
+"""dem.links: the beam-link kernel against its linearisation and basic invariants."""
 
 import numpy as np
 import pytest

@@ -1,4 +1,4 @@
-"""scene.remesh: another discretisation of a placed sleeper swapped in on the same ballast."""
+"""sleeper.remesh: another discretisation of a placed sleeper swapped in on the same ballast."""
 
 import numpy as np
 import pytest
