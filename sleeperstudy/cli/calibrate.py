@@ -11,7 +11,7 @@ from pathlib import Path
 
 import typer
 
-from .common import clean_errors, emit
+from .common import UserError, clean_errors, emit
 
 
 def calibrate_command(
@@ -35,9 +35,9 @@ def calibrate_command(
         from ..sleeper.calibrate import calibrate
 
         if min(target_mass, e_real, width, height, length, node_radius, force) <= 0:
-            raise ValueError("target mass, E_real, width, height, length, node radius and force must be > 0")
+            raise UserError("target mass, E_real, width, height, length, node radius and force must be > 0")
         if node_radius >= 0.5 * min(width, height):
-            raise ValueError(f"node radius {node_radius} m must be below half the width and height")
+            raise UserError(f"node radius {node_radius} m must be below half the width and height")
         cal = calibrate(target_mass, e_real, width, height, length, stations, node_radius, nu, force, dynamic=dynamic)
         data = cal.asdict()
         if out:

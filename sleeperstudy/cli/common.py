@@ -10,8 +10,10 @@ from contextlib import contextmanager
 
 import typer
 
+from ..errors import SleeperstudyError
 
-class UserError(Exception):
+
+class UserError(SleeperstudyError):
     """An error the user can fix; printed as one line, exit status 2."""
 
 
@@ -34,7 +36,7 @@ def clean_errors():
 
         typer.echo(f"error: invalid configuration\n{format_validation_error(e)}", err=True)
         raise typer.Exit(2) from None
-    except (UserError, ValueError, FileNotFoundError, RuntimeError) as e:
+    except SleeperstudyError as e:  # UserError and every error the project raises on purpose
         typer.echo(f"error: {e}", err=True)
         raise typer.Exit(2) from None
     except KeyboardInterrupt:

@@ -11,6 +11,8 @@ from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
+from ..errors import ConfigError
+
 
 class Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", validate_assignment=True)
@@ -209,7 +211,7 @@ def preset(name: str) -> RunConfig:
             placement=Placement(drop_time=0.15, ramp_time=0.1, hold_time=0.1),
             loading=Loading(cycles=3),
         )
-    raise ValueError(f"preset: unknown preset {name!r}; allowed: thesis, small")
+    raise ConfigError(f"preset: unknown preset {name!r}; allowed: thesis, small")
 
 
 PRESETS = ("thesis", "small")

@@ -7,6 +7,7 @@ every load amplitude.
 
 from __future__ import annotations
 
+from ..errors import ConfigError
 from .models import RunConfig
 
 PHASES = ("bed", "placement", "load")
@@ -40,4 +41,4 @@ def phase_spec(config: RunConfig, phase: str) -> dict:
         return out
     if phase == "load":
         return data
-    raise ValueError(f"phase: unknown phase {phase!r}; allowed: {', '.join(PHASES)}")
+    raise ConfigError(f"phase: unknown phase {phase!r}; allowed: {', '.join(PHASES)}")

@@ -41,6 +41,7 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
+from ..errors import SleeperstudyError
 from .models import PRESETS, RunConfig, format_validation_error, preset
 
 # Short names accepted in sweeps, overrides and points (left) for dotted config paths (right).
@@ -48,7 +49,7 @@ ALIASES = {"seed": "seed", "seeds": "seed", "fmax": "loading.fmax"}
 _RESERVED = ("mode", "points")
 
 
-class StudyError(ValueError):
+class StudyError(SleeperstudyError, ValueError):
     """A study file is invalid; ``str(err)`` is one line per problem."""
 
 

@@ -16,6 +16,7 @@ import numpy as np
 
 from ..config.models import RunConfig, preset
 from ..config.phases import phase_spec
+from ..errors import SleeperstudyError
 from ..report.convergence_metrics import key_outputs, to_dataset
 
 if TYPE_CHECKING:
@@ -24,7 +25,7 @@ if TYPE_CHECKING:
 SCOPES = ("load", "placement", "bed")
 
 
-class ConvergenceError(ValueError):
+class ConvergenceError(SleeperstudyError, ValueError):
     """Bad convergence input; the message names the option, the value and what is allowed."""
 
 

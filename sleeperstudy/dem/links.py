@@ -35,6 +35,21 @@ from collections import namedtuple
 import numpy as np
 
 from ._jit import jit, pjit, prange
+from .state import (
+    N_SIGNAL,
+    SIG_CONSTANT,
+    SIG_FMAX,
+    SIG_FMIN,
+    SIG_FREQ,
+    SIG_FROM,
+    SIG_MODE,
+    SIG_RAMP,
+    SIG_T0,
+    SIG_T_END,
+    SIG_T_START,
+    SIG_TO,
+    SIG_VALUE,
+)
 
 Links = namedtuple(
     "Links",
@@ -307,25 +322,27 @@ def link_forces(bodies, links):
 
 @jit
 def load_signal(t, sig):
-    """Scalar load F(t) [N] of a signal record sig (8,).
+    """Scalar load F(t) [N] of a signal record sig (N_SIGNAL,), slots named in dem.state.
 
-    mode sig[0]: 0 constant sig[1]; 1 linear ramp from sig[1] at t = sig[3] to sig[2] at
-    t = sig[4], then held; 2 cyclic ``F_min + F_a (1 - cos(2 pi f (t - t0)))`` with
-    F_min = sig[1], F_max = sig[2], f = sig[3], t0 = sig[4] (PHYSICS.md sec. 7), sig[1] before t0.
+    mode sig[SIG_MODE]: SIG_CONSTANT sig[SIG_VALUE]; SIG_RAMP linear from sig[SIG_FROM] at
+    t = sig[SIG_T_START] to sig[SIG_TO] at t = sig[SIG_T_END], then held; SIG_CYCLIC
+    ``F_min + F_a (1 - cos(2 pi f (t - t0)))`` with F_min = sig[SIG_FMIN], F_max = sig[SIG_FMAX],
+    f = sig[SIG_FREQ], t0 = sig[SIG_T0] (PHYSICS.md sec. 7), F_min before t0.
     """
-    mode = int(sig[0])
-    if mode == 0:
-        return sig[1]
-    if mode == 1:
-        if t <= sig[3]:
-            return sig[1]
-        if t >= sig[4]:
-            return sig[2]
-        return sig[1] + (sig[2] - sig[1]) * (t - sig[3]) / (sig[4] - sig[3])
-    if t <= sig[4]:
-        return sig[1]
-    fa = 0.5 * (sig[2] - sig[1])
-    return sig[1] + fa * (1.0 - math.cos(2.0 * math.pi * sig[3] * (t - sig[4])))
+    mode = int(sig[SIG_MODE])
+    if mode == SIG_CONSTANT:
+        return sig[SIG_VALUE]
+    if mode == SIG_RAMP:
+        if t <= sig[SIG_T_START]:
+            return sig[SIG_FROM]
+        if t >= sig[SIG_T_END]:
+            return sig[SIG_TO]
+        span = sig[SIG_T_END] - sig[SIG_T_START]
+        return sig[SIG_FROM] + (sig[SIG_TO] - sig[SIG_FROM]) * (t - sig[SIG_T_START]) / span
+    if t <= sig[SIG_T0]:
+        return sig[SIG_FMIN]
+    fa = 0.5 * (sig[SIG_FMAX] - sig[SIG_FMIN])
+    return sig[SIG_FMIN] + fa * (1.0 - math.cos(2.0 * math.pi * sig[SIG_FREQ] * (t - sig[SIG_T0])))
 
 
 @jit
@@ -378,10 +395,10 @@ Loads = namedtuple(
         "share",  # (nk, 3) [-] force on the node per unit signal (e.g. (0, 0, -1/4))
         "group",  # (nk,) int64 group of each entry (e.g. 0 left, 1 right railhead)
         "factor",  # (ng,) [-] signal factor of each group
-        "signal",  # (8,) signal record, see load_signal
+        "signal",  # (N_SIGNAL,) signal record, see load_signal
     ],
 )
 
 
 def no_loads() -> Loads:
-    return Loads(np.zeros(0, np.int64), np.zeros((0, 3)), np.zeros(0, np.int64), np.ones(1), np.zeros(8))
+    return Loads(np.zeros(0, np.int64), np.zeros((0, 3)), np.zeros(0, np.int64), np.ones(1), np.zeros(N_SIGNAL))

@@ -103,6 +103,72 @@ OVERLAP = 3
 SPEED = 4
 
 
+# ---- Named slots of the records the protocols write (walls, loads, sleeper, time step) ----
+# Every column of these records is read and written through the names below, never by its
+# position (the layout test greps the package for positional indices).
+
+# Wall motion modes (Walls.mode) and the columns of Walls.par (nw, N_WALL_PAR)
+WALL_FIXED = 0  # pos = p0, vel = 0
+WALL_VELOCITY = 1  # pos = p0 + v (t - t0)
+WALL_SINUSOID = 2  # pos = p0 + A sin(2 pi f (t - t0))
+W_VEL = 0  # par[:, W_VEL:W_VEL + 3] [m/s] velocity (WALL_VELOCITY)
+W_AMP = 3  # par[:, W_AMP:W_AMP + 3] [m] amplitude vector (WALL_SINUSOID)
+W_FREQ = 6  # [Hz] frequency (WALL_SINUSOID)
+W_T0 = 7  # [s] time at which the wall is at p0
+N_WALL_PAR = 8
+# Wall order of the box test: scene.assemble.box_walls gives the first five, the bed phase
+# appends the compaction plate
+WALL_FLOOR, WALL_X_MIN, WALL_X_MAX, WALL_Y_MIN, WALL_Y_MAX, WALL_PLATE = 0, 1, 2, 3, 4, 5
+
+# Load signal record (dem.links.Loads.signal, (N_SIGNAL,) float64, see dem.links.load_signal).
+# The mode is stored as a float of an integer value: SIG_CONSTANT, SIG_RAMP, SIG_CYCLIC.
+SIG_CONSTANT = 0  # F = sig[SIG_VALUE]
+SIG_RAMP = 1  # linear from sig[SIG_FROM] at sig[SIG_T_START] to sig[SIG_TO] at sig[SIG_T_END], then held
+SIG_CYCLIC = 2  # F_min + F_a (1 - cos 2 pi f (t - t0)), F_a = (F_max - F_min) / 2; F_min before t0
+SIG_MODE = 0
+SIG_VALUE = SIG_FROM = SIG_FMIN = 1  # [N] constant value | ramp start | F_min
+SIG_TO = SIG_FMAX = 2  # [N] ramp end | F_max
+SIG_T_START = SIG_FREQ = 3  # [s] ramp start | [Hz] frequency
+SIG_T_END = SIG_T0 = 4  # [s] ramp end | cycle origin t0
+N_SIGNAL = 8
+
+
+def constant_signal(value: float) -> np.ndarray:
+    sig = np.zeros(N_SIGNAL)
+    sig[SIG_MODE] = SIG_CONSTANT
+    sig[SIG_VALUE] = value
+    return sig
+
+
+def ramp_signal(f_from: float, f_to: float, t_start: float, t_end: float) -> np.ndarray:
+    sig = np.zeros(N_SIGNAL)
+    sig[SIG_MODE] = SIG_RAMP
+    sig[SIG_FROM], sig[SIG_TO], sig[SIG_T_START], sig[SIG_T_END] = f_from, f_to, t_start, t_end
+    return sig
+
+
+def cyclic_signal(fmin: float, fmax: float, frequency: float, t0: float) -> np.ndarray:
+    sig = np.zeros(N_SIGNAL)
+    sig[SIG_MODE] = SIG_CYCLIC
+    sig[SIG_FMIN], sig[SIG_FMAX], sig[SIG_FREQ], sig[SIG_T0] = fmin, fmax, frequency, t0
+    return sig
+
+
+# Sleeper external (sleeper-ballast contact) parameter record: SleeperContacts.ext (N_EXT,)
+X_E, X_NU, X_MU, X_MODE, X_RADIUS, X_COS_MERGE = 0, 1, 2, 3, 4, 5  # [Pa], [-], [-], mode, [m], [-]
+N_EXT = 6
+VIRTUAL_SPHERE = 0  # X_MODE: the contact radius of a virtual sphere of the node radius
+WALL_LIKE = 1  # X_MODE: the sleeper acts like a wall (the sphere's own radius)
+
+# Time-step bookkeeping: Scene.dt_info (N_DT_INFO,)
+DT_SAFETY = 0  # [-] safety factor on the critical step
+DT_FIXED = 1  # [s] fixed step (0 = automatic)
+DT_CRITICAL = 2  # [s] sqrt(2) min sqrt(m/K) at the last refresh
+DT_LIMITING_BODY = 3  # body that sets the critical step (float of an index; -1 before the first)
+N_DT_INFO = 4
+# ---- end of the named slots ----
+
+
 def empty_pairs(ns: int, cap: int) -> Pairs:
     return Pairs(
         start=np.zeros(ns + 1, np.int64),

@@ -3,6 +3,7 @@
 import math
 
 from ._jit import jit
+from .state import W_AMP, W_FREQ, W_T0, W_VEL, WALL_SINUSOID, WALL_VELOCITY
 
 
 @jit
@@ -10,15 +11,15 @@ def move_walls(walls, t):
     """pos, vel of each wall at time t: fixed, p0 + v (t - t0), or p0 + A sin(2 pi f (t - t0))."""
     for w in range(walls.mode.shape[0]):
         mode = walls.mode[w]
-        tau = t - walls.par[w, 7]
+        tau = t - walls.par[w, W_T0]
         for k in range(3):
-            if mode == 1:
-                walls.vel[w, k] = walls.par[w, k]
-                walls.pos[w, k] = walls.p0[w, k] + walls.par[w, k] * tau
-            elif mode == 2:
-                om = 2.0 * math.pi * walls.par[w, 6]
-                walls.vel[w, k] = walls.par[w, 3 + k] * om * math.cos(om * tau)
-                walls.pos[w, k] = walls.p0[w, k] + walls.par[w, 3 + k] * math.sin(om * tau)
+            if mode == WALL_VELOCITY:
+                walls.vel[w, k] = walls.par[w, W_VEL + k]
+                walls.pos[w, k] = walls.p0[w, k] + walls.par[w, W_VEL + k] * tau
+            elif mode == WALL_SINUSOID:
+                om = 2.0 * math.pi * walls.par[w, W_FREQ]
+                walls.vel[w, k] = walls.par[w, W_AMP + k] * om * math.cos(om * tau)
+                walls.pos[w, k] = walls.p0[w, k] + walls.par[w, W_AMP + k] * math.sin(om * tau)
             else:
                 walls.vel[w, k] = 0.0
                 walls.pos[w, k] = walls.p0[w, k]

@@ -15,10 +15,11 @@ import numpy as np
 
 from .. import __version__
 from ..dem.state import N_PARAMS, Bodies, Pairs, Scene, Spheres, Walls
+from ..errors import SleeperstudyError
 from . import schema as S
 
 
-class CheckpointError(RuntimeError):
+class CheckpointError(SleeperstudyError, RuntimeError):
     pass
 
 

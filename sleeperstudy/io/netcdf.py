@@ -27,6 +27,7 @@ import numpy as np
 import xarray as xr
 
 from ..config.models import RunConfig
+from ..errors import ResultsError
 from .schema import RESULT_KEYS
 
 LEVELS = ("min", "max")
@@ -146,7 +147,7 @@ def build_dataset(
             keys.append(key)
             points.append(point)
     if not keys:
-        raise ValueError("no finished load run in the store for this study (run `sleeperstudy run` first)")
+        raise ResultsError("no finished load run in the store for this study (run `sleeperstudy run` first)")
     runs = [_load_run_dataset(read(store.run_dir(k))) for k in keys]
     configs = [graph.nodes[k].config for k in keys]
     bed_keys = [graph.upstream(k)[-1] for k in keys]

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..errors import NotFoundError, ResultsError
 from . import schema as S
 from .timeseries import read_group, read_summary
 
@@ -15,7 +16,7 @@ def read_results(run_dir: Path, phase: str | None = None, with_summary: bool = T
     run_dir = Path(run_dir)
     path = run_dir / S.RESULT_FILE
     if not path.exists():
-        raise FileNotFoundError(f"results: {path} does not exist (is the run finished?)")
+        raise NotFoundError(f"results: {path} does not exist (is the run finished?)")
     summary = read_summary(path) if with_summary else {}
     phase = phase or summary.get("phase")
     if phase == "bed":
@@ -43,7 +44,7 @@ def read_results(run_dir: Path, phase: str | None = None, with_summary: bool = T
         return out
     if phase == "placement":
         return {"summary": summary}
-    raise ValueError(f"results: {run_dir} has no phase summary; allowed phases: bed, placement, load")
+    raise ResultsError(f"results: {run_dir} has no phase summary; allowed phases: bed, placement, load")
 
 
 def _health(summary: dict) -> dict:

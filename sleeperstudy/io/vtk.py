@@ -18,6 +18,8 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
+from ..errors import ResultsError
+
 _HEADER = '<?xml version="1.0"?>\n<VTKFile type="{kind}" version="1.0" byte_order="LittleEndian">\n'
 
 
@@ -136,7 +138,7 @@ def read_state_h5(path: Path) -> dict:
                 clock = float(np.ravel(item[()])[0])
                 break
     if pos is None or radius is None:
-        raise ValueError(f"{path}: no sphere positions/radii found")
+        raise ResultsError(f"{path}: no sphere positions/radii found")
     return {"pos": pos, "radius": radius, "nodes": nodes, "triangles": tri, "time": clock}
 
 
@@ -218,7 +220,7 @@ def export_run(run_dir: Path | str, out: Path | str) -> dict:
         if (folder / "checkpoint.h5").exists():
             checkpoints.append(folder / "checkpoint.h5")
     if not checkpoints:
-        raise ValueError(f"{run_dir}: no checkpoint.h5 in the run or its upstream runs")
+        raise ResultsError(f"{run_dir}: no checkpoint.h5 in the run or its upstream runs")
     entries: list[tuple[float, str, int]] = []
     frames = []
     for i, ck in enumerate(checkpoints):

@@ -3,7 +3,6 @@ vibration, material update, plate compaction with trimming, final relaxation."""
 
 from __future__ import annotations
 
-import json
 import math
 import time
 from pathlib import Path
@@ -11,25 +10,29 @@ from pathlib import Path
 import numpy as np
 
 from ..config.models import RunConfig
-from ..dem._jit import set_threads
 from ..dem.contact.law import damping_ratio_from_restitution
-from ..io import schema as S
-from ..io.checkpoint import save_checkpoint
-from ..io.timeseries import write_summary
+from ..dem.state import (
+    P_DT,
+    W_AMP,
+    W_FREQ,
+    W_T0,
+    W_VEL,
+    WALL_FIXED,
+    WALL_FLOOR,
+    WALL_PLATE,
+    WALL_SINUSOID,
+    WALL_VELOCITY,
+)
+from ..errors import ConfigError
 from ..scene import engine
 from ..scene.assemble import box_walls, clumps_from_template, make_walls
 from ..scene.bed_stats import bed_statistics
-from ..scene.clump import thesis_template
 from ..scene.edit import remove_bodies, set_material, spatial_sort
 from ..scene.rainfall import rain_clumps
-from .job import Job, substeps
+from .job import Job, PhaseHooks, close_phase, open_phase, substeps
+from .upstream import template_for
 
-BALLAST, STEEL = 0, 1
-FLOOR, PLATE = 0, 5
-
-
-def template_for(cfg: RunConfig):
-    return thesis_template(cfg.ballast.rho, cfg.clump.scale, cfg.clump.radii)
+BALLAST, STEEL = 0, 1  # rows of the bed's material table
 
 
 def clump_count(cfg: RunConfig) -> int:
@@ -61,6 +64,7 @@ def build_rainfall(cfg: RunConfig, rng: np.random.Generator) -> engine.Scene:
     s = cfg.box.material
     mats = np.array([[cfg.rainfall.E, b.nu, cfg.rainfall.mu, b.rho], [s.E, s.nu, s.mu, s.rho]])
     wall_specs = box_walls(L, W, cfg.box.wall_height, mat=STEEL)
+    assert len(wall_specs) == WALL_PLATE  # the plate follows the box walls (dem.state wall order)
     wall_specs.append(dict(point=(0, 0, cfg.box.wall_height), normal=(0, 0, -1), u=(1, 0, 0),
                            half=(L / 2 + 0.05, W / 2 + 0.05), mat=STEEL, active=0))  # fmt: skip
     walls = make_walls(wall_specs, spheres.radius.size)
@@ -78,13 +82,13 @@ def _kinetic_per_clump(scene) -> float:
 
 
 def _plate_stress(scene, cfg) -> float:
-    return float(scene.walls.force[PLATE, 2]) / (cfg.box.length * cfg.box.width)
+    return float(scene.walls.force[WALL_PLATE, 2]) / (cfg.box.length * cfg.box.width)
 
 
 def _columns(cfg):
     def cols(s):
-        return dict(plate_stress=_plate_stress(s, cfg), plate_z=float(s.walls.pos[PLATE, 2]),
-                    floor_force=float(-s.walls.force[FLOOR, 2]))  # fmt: skip
+        return dict(plate_stress=_plate_stress(s, cfg), plate_z=float(s.walls.pos[WALL_PLATE, 2]),
+                    floor_force=float(-s.walls.force[WALL_FLOOR, 2]))  # fmt: skip
 
     return cols
 
@@ -115,14 +119,14 @@ def stages_for(cfg: RunConfig):
         w = job.scene.walls
 
         def start_burst():
-            w.mode[FLOOR] = 2
-            w.par[FLOOR, 3:6] = (0.0, 0.0, r.vib_amplitude)
-            w.par[FLOOR, 6] = r.vib_frequency
-            w.par[FLOOR, 7] = job.scene.time
+            w.mode[WALL_FLOOR] = WALL_SINUSOID
+            w.par[WALL_FLOOR, W_AMP : W_AMP + 3] = (0.0, 0.0, r.vib_amplitude)
+            w.par[WALL_FLOOR, W_FREQ] = r.vib_frequency
+            w.par[WALL_FLOOR, W_T0] = job.scene.time
 
         def run_burst():
             job.advance(ctl, duration=burst, chunk=min(chunk, 200), columns=_columns(cfg), sample_every=0.002)
-            w.mode[FLOOR] = 0
+            w.mode[WALL_FLOOR] = WALL_FIXED
 
         def relax():
             job.advance(ctl, duration=r.vib_relax, chunk=chunk, columns=_columns(cfg))
@@ -147,11 +151,11 @@ def stages_for(cfg: RunConfig):
 
         def insert():
             z0 = float((sc.spheres.pos[:, 2] + sc.spheres.radius).max()) + c.plate_gap
-            w.p0[PLATE] = (0.0, 0.0, z0)
-            w.par[PLATE, 0:3] = (0.0, 0.0, -c.plate_speed)
-            w.par[PLATE, 7] = sc.time
-            w.mode[PLATE] = 1
-            w.active[PLATE] = 1
+            w.p0[WALL_PLATE] = (0.0, 0.0, z0)
+            w.par[WALL_PLATE, W_VEL : W_VEL + 3] = (0.0, 0.0, -c.plate_speed)
+            w.par[WALL_PLATE, W_T0] = sc.time
+            w.mode[WALL_PLATE] = WALL_VELOCITY
+            w.active[WALL_PLATE] = 1
             ctl.update(z_start=z0, cycle=0, down=True, peak=[])
 
         def cycles():
@@ -159,13 +163,13 @@ def stages_for(cfg: RunConfig):
                 return
             # the plate moves at most ~0.02 mm between stress checks at plate_speed and a
             # quarter of free_margin at free_speed, so it never reaches a stone at free_speed
-            dt = sc.params[0]
+            dt = sc.params[P_DT]
             step_chunk = max(
                 10, min(chunk, int(2e-5 / (c.plate_speed * dt)), int(c.free_margin / (4 * c.free_speed * dt)))
             )
 
             def control(s, ctl):
-                z = float(s.walls.pos[PLATE, 2])
+                z = float(s.walls.pos[WALL_PLATE, 2])
                 stress = _plate_stress(s, cfg)
                 if ctl["down"] and stress >= c.plate_stress:
                     ctl["peak"].append([s.time, z, stress])
@@ -178,7 +182,7 @@ def stages_for(cfg: RunConfig):
                 # free travel: nothing within free_margin and no force on the plate
                 free = stress == 0.0 and z - float((s.spheres.pos[:, 2] + s.spheres.radius).max()) > c.free_margin
                 speed = (c.free_speed if free else c.plate_speed) * (-1.0 if ctl["down"] else 1.0)
-                if speed != float(s.walls.par[PLATE, 2]):
+                if speed != float(s.walls.par[WALL_PLATE, W_VEL + 2]):
                     _move_plate(s, z, speed)
                 return False
 
@@ -187,8 +191,8 @@ def stages_for(cfg: RunConfig):
             )
 
         def withdraw():
-            w.active[PLATE] = 0
-            w.mode[PLATE] = 0
+            w.active[WALL_PLATE] = 0
+            w.mode[WALL_PLATE] = WALL_FIXED
 
         substeps(ctl, [insert, cycles, withdraw])
 
@@ -215,72 +219,40 @@ def stages_for(cfg: RunConfig):
 
 def _move_plate(scene, z, velocity):
     w = scene.walls
-    w.p0[PLATE, 2] = z
-    w.par[PLATE, 0:3] = (0.0, 0.0, velocity)
-    w.par[PLATE, 7] = scene.time
+    w.p0[WALL_PLATE, 2] = z
+    w.par[WALL_PLATE, W_VEL : W_VEL + 3] = (0.0, 0.0, velocity)
+    w.par[WALL_PLATE, W_T0] = scene.time
 
 
 def validate_for_bed(cfg: RunConfig) -> None:
     """Checks that need derived quantities, before any computation."""
     tpl = template_for(cfg)
     if 2 * tpl.extent >= cfg.rainfall.target_height:
-        raise ValueError(
+        raise ConfigError(
             f"clump.scale: stones of size {2 * tpl.extent:.3g} m do not fit a bed of "
             f"rainfall.target_height {cfg.rainfall.target_height} m"
         )
     if cfg.compaction.trim_height > cfg.rainfall.height:
-        raise ValueError(f"compaction.trim_height ({cfg.compaction.trim_height} m) exceeds rainfall.height")
+        raise ConfigError(f"compaction.trim_height ({cfg.compaction.trim_height} m) exceeds rainfall.height")
 
 
 def prepare_bed(cfg: RunConfig, run_dir: Path, progress=None, checkpoint_every: float = 300.0) -> dict:
     """Run (or resume) the bed phase in ``run_dir``; returns the bed summary."""
     validate_for_bed(cfg)
-    set_threads(cfg.numerics.threads)
-    run_dir = Path(run_dir)
-    config_json = cfg.model_dump_json()
-    job = Job(run_dir, "bed", config_json, progress=progress, checkpoint_every=checkpoint_every)
-    resumed = job.try_resume()
-    if not resumed:
-        result = run_dir / S.RESULT_FILE
-        if result.exists():
-            result.unlink()
+    # renumber the clumps in cell order after every stage: memory order follows space
+    hooks = PhaseHooks(after_stage=lambda j: spatial_sort(j.scene))
+    job, resumed = open_phase(cfg, run_dir, "bed", hooks, progress, checkpoint_every)
     t0 = time.time()
     stages = stages_for(cfg)
-    # renumber the clumps in cell order after every stage: memory order follows space
-    job.after_stage = lambda j: spatial_sort(j.scene)
     job.run_stages(stages)
     tpl = template_for(cfg)
     major = 2 * float(tpl.radii[0] + tpl.radii[1])
     stats = bed_statistics(job.scene, cfg.box.length, cfg.box.width, major)
-    ns = int(job.scene.spheres.radius.size)
-    summary = dict(
-        phase="bed",
-        seed=cfg.seed,
-        preset=cfg.preset,
+    fields = dict(
         clumps_rained=clump_count(cfg),
         removed_by_trimming=int(sum(int(v[0]) for v in job.extra.get("trim", {}).values())),
         **stats,
-        simulated_time=job.scene.time,
         steps=int(job.scene.step[0]),
-        wall_time=sum(job.stage_wall.values()),
-        wall_time_this_call=time.time() - t0,
         resumed=resumed,
-        health=job.health(),
-        stages=[
-            dict(
-                name=n,
-                wall_time=job.stage_wall.get(n, 0.0),
-                steps=job.stage_steps.get(n, 0),
-                simulated_time=job.stage_sim.get(n, 0.0),
-                sphere_steps_per_s=(job.stage_sphere_steps.get(n, job.stage_steps.get(n, 0) * ns) / job.stage_wall[n])
-                if job.stage_wall.get(n)
-                else 0.0,
-            )
-            for n, _ in stages
-        ],  # fmt: skip
     )
-    save_checkpoint(run_dir / S.CHECKPOINT_FILE, job.scene, config_json, "bed", "done", rng_state=job.rng_state,
-                    extra=job.extra)  # fmt: skip
-    write_summary(run_dir / S.RESULT_FILE, summary)
-    (run_dir / "bed_summary.json").write_text(json.dumps(summary, indent=2))
-    return summary
+    return close_phase(job, cfg, fields, job.stage_rows((n for n, _ in stages), sphere_rate=True), t0)

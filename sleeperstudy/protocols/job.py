@@ -5,19 +5,30 @@ of the stage's controller state (e.g. the plate direction and cycle count). The 
 ``resume.h5`` after every stage and every ``checkpoint_every`` wall seconds inside long
 stages (at a chunk boundary, with ``ctl``), so an interrupted run resumes where it was;
 chunk boundaries are absolute step multiples, so a resumed run is bit-identical.
+
+Every phase opens with :func:`open_phase` (threads, the job, resume or a fresh result file)
+and closes with :func:`close_phase` (the summary with the keys every phase has, the phase
+checkpoint, the summary in ``result.h5``); a phase module holds its stages and its own
+summary fields only.
 """
 
 from __future__ import annotations
 
 import json
 import time
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from ..config.models import RunConfig
+from ..config.phases import phase_spec
+from ..dem._jit import set_threads
+from ..dem.state import DT_CRITICAL, DT_FIXED, DT_LIMITING_BODY, DT_SAFETY, P_DT
 from ..io import schema as S
-from ..io.checkpoint import load_checkpoint, save_checkpoint
-from ..io.timeseries import append_rows, truncate_after
+from ..io.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
+from ..io.timeseries import append_rows, truncate_after, write_summary
 from ..scene import energy, engine
 
 RESUME_FILE = "resume.h5"
@@ -25,11 +36,8 @@ RESUME_FILE = "resume.h5"
 
 def same_phase_config(saved_json: str, config_json: str, phase: str) -> bool:
     """Whether a checkpoint's configuration gives the same ``phase`` as this one: the fields
-    the phase depends on (pipeline.phase_spec), with fields added to the models since the
+    the phase depends on (config.phases.phase_spec), with fields added to the models since the
     checkpoint was written taking their defaults."""
-    from ..config.models import RunConfig
-    from ..config.phases import phase_spec
-
     try:
         if json.loads(saved_json) == json.loads(config_json):
             return True
@@ -39,12 +47,33 @@ def same_phase_config(saved_json: str, config_json: str, phase: str) -> bool:
     return phase_spec(a, phase) == phase_spec(b, phase)
 
 
+@dataclass(frozen=True)
+class PhaseHooks:
+    """What a phase adds to the plain ballast job (each ``None``: the ballast default).
+
+    runner: ``runner(scene, duration, chunk, on_chunk)`` instead of ``engine.run``;
+    extra_fn: ``() -> {group: {name: array}}`` saved with every checkpoint (e.g. the sleeper);
+    energy_fn: ``(scene) -> snapshot`` instead of ``scene.energy.snapshot``;
+    after_stage: ``(job) -> None`` after each stage, before its checkpoint.
+    """
+
+    runner: Callable | None = None
+    extra_fn: Callable[[], dict] | None = None
+    energy_fn: Callable | None = None
+    after_stage: Callable | None = None
+
+
 class Job:
-    def __init__(self, run_dir: Path, phase: str, config_json: str, progress=None, checkpoint_every: float = 300.0):
+    """One phase run in ``run_dir``: its scene, where it is in its stages, and the per-stage
+    accounting (wall time, steps, simulated time, energy, peak overlap) its summary reports."""
+
+    def __init__(self, run_dir: Path, phase: str, config_json: str, hooks: PhaseHooks | None = None, progress=None,
+                 checkpoint_every: float = 300.0):  # fmt: skip
         self.run_dir = Path(run_dir)
         self.run_dir.mkdir(parents=True, exist_ok=True)
         self.phase = phase
         self.config_json = config_json
+        self.hooks = hooks if hooks is not None else PhaseHooks()
         self.progress = progress
         self.checkpoint_every = checkpoint_every
         self.scene: engine.Scene | None = None
@@ -53,19 +82,31 @@ class Job:
         self.ctl: dict = {}
         self.rng_state = None
         self.extra: dict = {}  # {group: {name: array}} saved with every checkpoint
-        self.extra_fn = None  # callable -> more extra groups (e.g. the sleeper model), at save time
-        self.runner = None  # runner(scene, duration, chunk, on_chunk); default engine.run
-        self.after_stage = None  # callable(job) run after each stage, before its checkpoint
         self.stage_wall: dict[str, float] = {}
         self.stage_steps: dict[str, int] = {}
         self.stage_sphere_steps: dict[str, float] = {}  # spheres x steps (trimming changes the count)
         self.stage_sim: dict[str, float] = {}
         # per stage: accumulated energy changes (scene.energy) and the largest overlap ratio
-        self.energy_fn = energy.snapshot  # (scene) -> snapshot; the sleeper phases add the sleeper
         self.stage_energy: dict[str, dict] = {}
         self.stage_peak_overlap: dict[str, float] = {}
         self._last_save = time.time()
         self.result = self.run_dir / S.RESULT_FILE
+
+    def energy_snapshot(self, scene) -> dict:
+        """Energies now (scene.energy.snapshot; the sleeper phases add the sleeper)."""
+        fn = self.hooks.energy_fn
+        return energy.snapshot(scene) if fn is None else fn(scene)
+
+    def extras(self) -> dict:
+        """The extra groups a checkpoint of this job holds: ``extra`` plus the hooks' groups."""
+        return self.extra | (self.hooks.extra_fn() if self.hooks.extra_fn else {})
+
+    def pop_extra(self, prefix: str) -> dict:
+        """Remove the extra groups whose names start with ``prefix`` (a subsystem that saves
+        itself through the hooks) and return them."""
+        out = {k: v for k, v in self.extra.items() if k.startswith(prefix)}
+        self.extra = {k: v for k, v in self.extra.items() if not k.startswith(prefix)}
+        return out
 
     # -- checkpoints -------------------------------------------------------------------------
     def save(self, stage: int, ctl: dict, path: Path | None = None) -> None:
@@ -74,7 +115,7 @@ class Job:
                     energy=self.stage_energy, peak_overlap=self.stage_peak_overlap)  # fmt: skip
         save_checkpoint(
             path or self.run_dir / RESUME_FILE, self.scene, self.config_json, self.phase, json.dumps(info),
-            rng_state=self.rng_state, extra=self.extra | (self.extra_fn() if self.extra_fn else {}),
+            rng_state=self.rng_state, extra=self.extras(),
         )  # fmt: skip
         self._last_save = time.time()
 
@@ -86,7 +127,7 @@ class Job:
         if meta["phase"] != self.phase:
             return False
         if not same_phase_config(meta["config_json"], self.config_json, self.phase):
-            raise RuntimeError(
+            raise CheckpointError(
                 f"resume: {path} was written for another configuration; delete it or use a new run folder"
             )
         info = json.loads(meta["stage"])
@@ -126,10 +167,10 @@ class Job:
             ctl["t_end"] = sc.time + duration if duration is not None else np.inf
             ctl["t_start"] = sc.time
             ctl["next_sample"] = sc.time
-            ctl["e_start"] = energy.snapshot_fresh(sc) if after_edit else self.energy_fn(sc)
+            ctl["e_start"] = energy.snapshot_fresh(sc) if after_edit else self.energy_snapshot(sc)
             sc.peak_overlap[0] = 0.0
         elif "e_start" not in ctl:  # a checkpoint from before the energy ledger: balance from here
-            ctl["e_start"] = self.energy_fn(sc)
+            ctl["e_start"] = self.energy_snapshot(sc)
         # wall time and steps of this interval in processes before a resume (saved with each
         # mid-stage checkpoint), so an interrupted stage still counts all of its work
         wall_before = ctl.get("wall_before", 0.0)
@@ -156,11 +197,11 @@ class Job:
             return stop
 
         remaining = ctl["t_end"] - sc.time if np.isfinite(ctl["t_end"]) else None
-        if remaining is None or remaining > 0.5 * sc.params[0]:
-            if self.runner is None:
+        if remaining is None or remaining > 0.5 * sc.params[P_DT]:
+            if self.hooks.runner is None:
                 engine.run(sc, duration=remaining, chunk=chunk, on_chunk=hook)
             else:
-                self.runner(sc, remaining, chunk, hook)
+                self.hooks.runner(sc, remaining, chunk, hook)
         name = self.stage_name
         steps = steps_before + int(sc.step[0]) - steps0
         self.stage_wall[name] = self.stage_wall.get(name, 0.0) + wall_before + time.time() - wall0
@@ -168,15 +209,26 @@ class Job:
         ns = sc.spheres.radius.shape[0]
         self.stage_sphere_steps[name] = self.stage_sphere_steps.get(name, 0.0) + float(ns) * steps
         self.stage_sim[name] = self.stage_sim.get(name, 0.0) + sc.time - ctl["t_start"]  # every substep
-        energy.accumulate(self.stage_energy.setdefault(name, {}), ctl["e_start"], self.energy_fn(sc))
+        energy.accumulate(self.stage_energy.setdefault(name, {}), ctl["e_start"], self.energy_snapshot(sc))
         self.stage_peak_overlap[name] = max(self.stage_peak_overlap.get(name, 0.0), float(sc.peak_overlap[0]))
         for k in ("t_end", "t_start", "next_sample", "e_start", "wall_before", "steps_before"):
             ctl.pop(k, None)
 
-    def stage_rows(self, names) -> list[dict]:
-        """Wall time, steps and simulated time of each named stage (for a phase summary)."""
-        return [dict(name=n, wall_time=self.stage_wall.get(n, 0.0), steps=self.stage_steps.get(n, 0),
-                     simulated_time=self.stage_sim.get(n, 0.0)) for n in names]  # fmt: skip
+    def stage_rows(self, names: Iterable[str], sphere_rate: bool = False) -> list[dict]:
+        """Wall time, steps and simulated time of each named stage (for a phase summary);
+        ``sphere_rate``: also sphere-steps per wall second (stages run before the accounting
+        of sphere-steps count the spheres there are now)."""
+        ns = int(self.scene.spheres.radius.size) if sphere_rate else 0
+        rows = []
+        for n in names:
+            row = dict(name=n, wall_time=self.stage_wall.get(n, 0.0), steps=self.stage_steps.get(n, 0),
+                       simulated_time=self.stage_sim.get(n, 0.0))  # fmt: skip
+            if sphere_rate:
+                wall = self.stage_wall.get(n)
+                sphere_steps = self.stage_sphere_steps.get(n, self.stage_steps.get(n, 0) * ns)
+                row["sphere_steps_per_s"] = sphere_steps / self.stage_wall[n] if wall else 0.0
+            rows.append(row)
+        return rows
 
     def health(self) -> dict:
         """Numerical health of the phase so far: time step and the body limiting it, energy
@@ -184,11 +236,11 @@ class Job:
         sc = self.scene
         stages = {n: energy.balance(d) for n, d in self.stage_energy.items()}
         return dict(
-            dt=float(sc.params[0]),
-            dt_critical=float(sc.dt_info[2]),
-            dt_safety=float(sc.dt_info[0]),
-            dt_fixed=float(sc.dt_info[1]),
-            dt_limiting_body=int(sc.dt_info[3]),
+            dt=float(sc.params[P_DT]),
+            dt_critical=float(sc.dt_info[DT_CRITICAL]),
+            dt_safety=float(sc.dt_info[DT_SAFETY]),
+            dt_fixed=float(sc.dt_info[DT_FIXED]),
+            dt_limiting_body=int(sc.dt_info[DT_LIMITING_BODY]),
             peak_overlap_ratio=max(self.stage_peak_overlap.values(), default=0.0),
             energy=energy.balance(energy.combine(self.stage_energy.values())),
             energy_error_worst_stage=max((abs(b["relative_error"]) for b in stages.values()), default=0.0),
@@ -204,8 +256,8 @@ class Job:
             ctl = self.ctl if self.ctl.get("_stage") == k else {"_stage": k}
             self.ctl = ctl
             fn(self, ctl)
-            if self.after_stage is not None and self.scene is not None:
-                self.after_stage(self)
+            if self.hooks.after_stage is not None and self.scene is not None:
+                self.hooks.after_stage(self)
             self.stage = k + 1
             self.ctl = {}
             if self.scene is not None:
@@ -219,3 +271,37 @@ def substeps(ctl: dict, steps) -> None:
     for i in range(ctl.get("sub", 0), len(steps)):
         steps[i]()
         ctl["sub"] = i + 1
+
+
+def open_phase(cfg: RunConfig, run_dir: Path, phase: str, hooks: PhaseHooks | None = None, progress=None,
+               checkpoint_every: float = 300.0) -> tuple[Job, bool]:  # fmt: skip
+    """The opening every phase shares: threads, the job, and either a resume from its last
+    checkpoint (True) or a fresh start without the result file of an earlier attempt (False)."""
+    set_threads(cfg.numerics.threads)
+    job = Job(Path(run_dir), phase, cfg.model_dump_json(), hooks=hooks, progress=progress,
+              checkpoint_every=checkpoint_every)  # fmt: skip
+    resumed = job.try_resume()
+    if not resumed and job.result.exists():
+        job.result.unlink()
+    return job, resumed
+
+
+def close_phase(job: Job, cfg: RunConfig, fields: dict, stage_rows: list[dict], wall_start: float,
+                health: dict | None = None) -> dict:  # fmt: skip
+    """The closing every phase shares: the summary (``phase``, ``seed``, ``preset``, then the
+    phase's own ``fields``, then ``simulated_time``, ``wall_time``, ``wall_time_this_call``
+    (since ``wall_start``), ``stages`` and ``health``: the job's health plus ``health``), the
+    phase checkpoint the next phase starts from, and the summary in ``result.h5`` (the study
+    store keeps the returned dict as its ``summary.json``). Returns the summary."""
+    summary = dict(phase=job.phase, seed=cfg.seed, preset=cfg.preset) | fields
+    summary |= dict(
+        simulated_time=job.scene.time,
+        wall_time=sum(job.stage_wall.values()),
+        wall_time_this_call=time.time() - wall_start,
+        stages=stage_rows,
+        health=job.health() | (health or {}),
+    )
+    save_checkpoint(job.run_dir / S.CHECKPOINT_FILE, job.scene, job.config_json, job.phase, "done",
+                    rng_state=job.rng_state, extra=job.extras())  # fmt: skip
+    write_summary(job.result, summary)
+    return summary

@@ -3,37 +3,34 @@ measurements at every load extreme (PHYSICS.md sec. 8)."""
 
 from __future__ import annotations
 
-import json
 import time
 from pathlib import Path
 
 import numpy as np
 
 from ..config.models import RunConfig
-from ..dem._jit import set_threads
-from ..dem.state import P_SKIN
+from ..dem.state import DT_FIXED, DT_SAFETY, P_DT, P_SKIN, cyclic_signal
 from ..io import schema as S
-from ..io.checkpoint import save_checkpoint
-from ..io.timeseries import append_rows, truncate_rows, write_static, write_summary
-from ..sleeper.measure import sleeper_kinetic, sleeper_sample
+from ..io.results import read_results
+from ..io.timeseries import append_rows, truncate_rows, write_static
+from ..sleeper.measure import applied_loads, sleeper_kinetic, sleeper_sample
 from ..sleeper.model import rebuild_coupled, set_signal
-from ..sleeper.persist import model_from_extra, model_to_extra
+from ..sleeper.persist import model_from_extra
 from ..sleeper.profile_shape import w_shape
-from .job import Job
-from .placement import CYCLIC, attach, load_upstream
+from ..sleeper.remesh import remesh_sleeper
+from .job import Job, close_phase, open_phase
+from .upstream import SleeperSlot, load_upstream, railhead_x, sleeper_mesh, template_for
 
 
 def apply_numerics(scene, model, cfg: RunConfig) -> None:
     """Give the placed scene this run's time-step factor, fixed dt and Verlet skin (they were
     the bed's): ``sleeperstudy convergence`` varies them on one placed state. Unchanged values
     (every ordinary run: numerics are part of the bed's spec) leave the state untouched."""
-    from .bed import template_for
-
     n = cfg.numerics
     skin = n.skin * float(template_for(cfg).radii.min())  # as the bed computes it
-    now = (float(scene.dt_info[0]), float(scene.dt_info[1]), float(scene.params[P_SKIN]))
+    now = (float(scene.dt_info[DT_SAFETY]), float(scene.dt_info[DT_FIXED]), float(scene.params[P_SKIN]))
     if now != (n.dt_safety, n.dt_fixed, skin):
-        scene.dt_info[0], scene.dt_info[1] = n.dt_safety, n.dt_fixed
+        scene.dt_info[DT_SAFETY], scene.dt_info[DT_FIXED] = n.dt_safety, n.dt_fixed
         scene.params[P_SKIN] = skin
         rebuild_coupled(scene, model)  # new lists for the new skin, dt refreshed with the new factor
 
@@ -43,8 +40,6 @@ def match_sleeper(scene, model, cfg: RunConfig):
     the same prism (stations, node density, link modulus), that mesh swapped in on the same
     ballast (scene.remesh; ``sleeperstudy convergence --knob remesh``). Ordinary runs: the
     placed sleeper, untouched."""
-    from .placement import railhead_x, sleeper_mesh
-
     s = cfg.sleeper
     mesh = sleeper_mesh(cfg)
     same = (
@@ -54,8 +49,6 @@ def match_sleeper(scene, model, cfg: RunConfig):
     )
     if same:
         return model
-    from ..sleeper.remesh import remesh_sleeper
-
     return remesh_sleeper(scene, model, mesh, rho=s.internal.rho, E=s.internal.E,
                           shares=cfg.placement.railhead_shares, railheads=railhead_x(cfg))  # fmt: skip
 
@@ -65,28 +58,21 @@ def cyclic_load(
 ) -> dict:
     """F(t) = F_min + F_a (1 - cos 2 pi f (t - t0)) on both railheads for ``loading.cycles``
     cycles; samples at every minimum t0 + k/f and maximum t0 + (k + 1/2)/f."""
-    set_threads(cfg.numerics.threads)
-    run_dir = Path(run_dir)
-    config_json = cfg.model_dump_json()
     ld = cfg.loading
-    job = Job(run_dir, "load", config_json, progress=progress, checkpoint_every=checkpoint_every)
-    result = run_dir / S.RESULT_FILE
-    if job.try_resume():
-        attach(job, model_from_extra(job.extra))
-        job.extra = {k: v for k, v in job.extra.items() if not k.startswith("sleeper_")}
+    slot = SleeperSlot()
+    job, resumed = open_phase(cfg, run_dir, "load", slot.hooks(), progress, checkpoint_every)
+    result = job.result
+    if resumed:
+        slot.resume(job)
         # the samples the checkpoint has accounted for (a sample taken after it is redone)
         done = job.ctl.get("k", 0) if job.stage == 1 else (0 if job.stage == 0 else 2 * ld.cycles + 1)
         truncate_rows(result, S.SAMPLES, done)
-    elif result.exists():
-        result.unlink()
     t0_wall = time.time()
     half_period = 0.5 / ld.frequency
     n_samples = 2 * ld.cycles + 1
 
     def columns(sc):
-        m = job.model
-        from ..sleeper.measure import applied_loads
-
+        m = slot.model
         left, right = applied_loads(sc, m)
         return dict(sleeper_contacts=m.contact_count, load_left=left, load_right=right,
                     sleeper_kinetic=sleeper_kinetic(sc, m))  # fmt: skip
@@ -95,26 +81,26 @@ def cyclic_load(
         scene, meta = load_upstream(placed_dir, "load")
         model = match_sleeper(scene, model_from_extra(meta["extra"]), cfg)
         job.scene = scene
-        attach(job, model)
+        slot.model = model
         apply_numerics(scene, model, cfg)
         t0 = scene.time
-        set_signal(model, [CYCLIC, ld.fmin, ld.fmax, ld.frequency, t0])
+        set_signal(model, cyclic_signal(ld.fmin, ld.fmax, ld.frequency, t0))
         job.extra["load"] = {"t0": np.array([t0])}
 
     def cycles(job: Job, ctl):
         t0 = float(job.extra["load"]["t0"][0])
         # chunks no longer than the series interval, so the series really has 20 rows per
         # half period (the physics does not depend on where chunks end)
-        steps_per_row = int(half_period / 20 / job.scene.params[0])
+        steps_per_row = int(half_period / 20 / job.scene.params[P_DT])
         chunk = ctl.setdefault("chunk", max(10, min(cfg.numerics.chunk_steps, steps_per_row)))
         for k in range(ctl.get("k", 0), n_samples):
             target = t0 + k * half_period
-            if "t_end" not in ctl and target - job.scene.time > 0.5 * job.scene.params[0]:
+            if "t_end" not in ctl and target - job.scene.time > 0.5 * job.scene.params[P_DT]:
                 job.advance(ctl, duration=target - job.scene.time, chunk=chunk,
                             columns=columns, sample_every=half_period / 20)  # fmt: skip
             elif "t_end" in ctl:
                 job.advance(ctl, chunk=chunk, columns=columns, sample_every=half_period / 20)
-            smp = sleeper_sample(job.scene, job.model, cfg)
+            smp = sleeper_sample(job.scene, slot.model, cfg)
             if k == 0:
                 ctl["z0"] = [smp["z_left"], smp["z_right"]]
                 write_static(result, dict(deflection_x=smp["deflection_x"], pressure_x=smp["pressure_x"],
@@ -131,15 +117,10 @@ def cyclic_load(
 
     stages = [("start-loading", start), ("cyclic", cycles)]
     job.run_stages(stages)
-    from ..io.results import read_results
-
-    res = read_results(run_dir, phase="load", with_summary=False)
+    res = read_results(job.run_dir, phase="load", with_summary=False)
     is_max = res["sample_is_max"] == 1
     off = (res["force_contacts"] - res["force_applied"]) / res["force_applied"]
-    summary = dict(
-        phase="load",
-        seed=cfg.seed,
-        preset=cfg.preset,
+    fields = dict(
         fmax=ld.fmax,
         fmin=ld.fmin,
         cycles=ld.cycles,
@@ -150,19 +131,12 @@ def cyclic_load(
         force_balance_offset_at_max=float(off[is_max].mean()) if is_max.any() else None,
         force_contacts_at_last_max=float(res["force_contacts"][is_max][-1]) if is_max.any() else None,
         force_applied_at_last_max=float(res["force_applied"][is_max][-1]) if is_max.any() else None,
-        simulated_time=job.scene.time,
         steps=int(job.scene.step[0]),
-        wall_time=sum(job.stage_wall.values()),
-        wall_time_this_call=time.time() - t0_wall,
-        stages=job.stage_rows(n for n, _ in stages),
     )
-    if is_max.any():  # the W shape at the last peak (scene.profile_shape)
+    if is_max.any():  # the W shape at the last peak (sleeper.profile_shape)
         rx = 0.5 * cfg.sleeper.length - cfg.placement.railhead_offset
         shape = w_shape(res["deflection_x"], res["deflection_z"][np.flatnonzero(is_max)[-1]], -rx, rx)
-        summary |= dict(w_centre_rise_at_last_max=shape["centre_rise"], w_end_rise_at_last_max=shape["end_rise"])
-    summary["health"] = job.health() | dict(force_balance_error=summary["force_balance_offset_at_max"])
-    save_checkpoint(run_dir / S.CHECKPOINT_FILE, job.scene, config_json, "load", "done",
-                    extra=job.extra | model_to_extra(job.model))  # fmt: skip
-    write_summary(result, summary)
-    (run_dir / "load_summary.json").write_text(json.dumps(summary, indent=2))
-    return summary
+        fields |= dict(w_centre_rise_at_last_max=shape["centre_rise"], w_end_rise_at_last_max=shape["end_rise"])
+    rows = job.stage_rows(n for n, _ in stages)
+    health = dict(force_balance_error=fields["force_balance_offset_at_max"])
+    return close_phase(job, cfg, fields, rows, t0_wall, health=health)

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from ..dem.state import Bodies, Spheres, Walls
+from ..dem.state import N_WALL_PAR, Bodies, Spheres, Walls
 
 
 def make_bodies(pos, mass, inertia, quat=None, first_sphere=None, blocked=None) -> Bodies:
@@ -73,7 +73,7 @@ def make_walls(specs, ns: int) -> Walls:
     u = np.array([s["u"] for s in specs], float).reshape(nw, 3)
     u -= (u * normal).sum(axis=1, keepdims=True) * normal
     u /= np.linalg.norm(u, axis=1, keepdims=True)
-    par = np.zeros((nw, 8))
+    par = np.zeros((nw, N_WALL_PAR))
     for w, s in enumerate(specs):
         if "par" in s:
             par[w] = s["par"]

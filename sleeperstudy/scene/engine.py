@@ -15,6 +15,10 @@ from ..dem import diagnostics, neighbours, timestep
 from ..dem.advance import advance_ballast
 from ..dem.integrate import place_spheres, update_omega
 from ..dem.state import (
+    DT_CRITICAL,
+    DT_FIXED,
+    DT_LIMITING_BODY,
+    DT_SAFETY,
     M_E,
     M_NU,
     N_PARAMS,
@@ -34,9 +38,10 @@ from ..dem.state import (
     Scene,
     empty_pairs,
 )
+from ..errors import SleeperstudyError
 
 
-class InstabilityError(RuntimeError):
+class InstabilityError(SleeperstudyError, RuntimeError):
     """The run became unstable; the message says where, when and what to change."""
 
 
@@ -58,8 +63,8 @@ def make_params(damping=0.2, xi=0.0, gravity=(0.0, 0.0, -9.81), skin=0.002, max_
 def new_scene(bodies, spheres, walls, mats, params, safety=0.7, dt_fixed=0.0) -> Scene:
     ns = spheres.radius.shape[0]
     scene = Scene(bodies, spheres, walls, empty_pairs(ns, max(16, 8 * ns)), np.asarray(mats, float), params)
-    scene.dt_info[0] = safety
-    scene.dt_info[1] = dt_fixed
+    scene.dt_info[DT_SAFETY] = safety
+    scene.dt_info[DT_FIXED] = dt_fixed
     place_spheres(bodies, spheres)
     update_omega(bodies)
     return scene
@@ -104,18 +109,19 @@ def refresh_dt(scene: Scene) -> None:
         float(mats[:, M_NU].max()),
     )
     t_crit, limiting = timestep.critical_step(scene.bodies.mass, scene.bodies.inertia, K)
-    scene.dt_info[2] = math.sqrt(2.0) * t_crit
-    scene.dt_info[3] = limiting
-    fixed = scene.dt_info[1]
-    scene.params[P_DT] = fixed if fixed > 0.0 else scene.dt_info[0] * scene.dt_info[2]
+    scene.dt_info[DT_CRITICAL] = math.sqrt(2.0) * t_crit
+    scene.dt_info[DT_LIMITING_BODY] = limiting
+    fixed = scene.dt_info[DT_FIXED]
+    scene.params[P_DT] = fixed if fixed > 0.0 else scene.dt_info[DT_SAFETY] * scene.dt_info[DT_CRITICAL]
     if not math.isfinite(scene.params[P_DT]) or scene.params[P_DT] <= 0.0:
-        raise InstabilityError(f"time step: no finite stable step (critical {scene.dt_info[2]:.3g} s); give a fixed dt")
-    if 0.0 < fixed and fixed > scene.dt_info[2] and not getattr(scene, "dt_warned", False):
+        crit = scene.dt_info[DT_CRITICAL]
+        raise InstabilityError(f"time step: no finite stable step (critical {crit:.3g} s); give a fixed dt")
+    if 0.0 < fixed and fixed > scene.dt_info[DT_CRITICAL] and not getattr(scene, "dt_warned", False):
         # checked before the steps that use it; once per scene object (rebuilds are frequent)
         scene.dt_warned = True
         warnings.warn(
-            f"numerics.dt_fixed = {fixed:.3g} s exceeds the estimated stable limit {scene.dt_info[2]:.3g} s "
-            f"({fixed / scene.dt_info[2]:.3g}x) at step {int(scene.step[0])}, t = {scene.time:.6g} s; "
+            f"numerics.dt_fixed = {fixed:.3g} s exceeds the estimated stable limit {scene.dt_info[DT_CRITICAL]:.3g} s "
+            f"({fixed / scene.dt_info[DT_CRITICAL]:.3g}x) at step {int(scene.step[0])}, t = {scene.time:.6g} s; "
             "the run may become unstable and is then stopped",
             StabilityWarning,
             stacklevel=2,
@@ -124,9 +130,9 @@ def refresh_dt(scene: Scene) -> None:
 
 def _instability_message(scene: Scene, status: int, worst: float) -> str:
     where = f"at step {int(scene.step[0])}, t = {scene.time:.6g} s, dt = {scene.params[P_DT]:.3g} s"
-    crit = scene.dt_info[2]
-    fixed = scene.dt_info[1]
-    hint = f"(stable limit {crit:.3g} s, safety {scene.dt_info[0]:.2g}"
+    crit = scene.dt_info[DT_CRITICAL]
+    fixed = scene.dt_info[DT_FIXED]
+    hint = f"(stable limit {crit:.3g} s, safety {scene.dt_info[DT_SAFETY]:.2g}"
     if fixed > 0:
         hint += f" not applied: numerics.dt_fixed = {fixed:.3g} s is {fixed / crit:.3g}x the limit)"
         advice = "lower numerics.dt_fixed or set it to 0 (automatic step)"

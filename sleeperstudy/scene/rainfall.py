@@ -5,10 +5,11 @@ from __future__ import annotations
 import numpy as np
 
 from ..dem.packing import grid_for, place_candidates
+from ..errors import SleeperstudyError
 from .clump import ClumpTemplate
 
 
-class PackingError(RuntimeError):
+class PackingError(SleeperstudyError, RuntimeError):
     pass
 
 

@@ -18,8 +18,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..errors import SleeperstudyError
 
-class MeshError(ValueError):
+
+class MeshError(SleeperstudyError, ValueError):
     """A sleeper mesh that cannot be used; the message names the offending items."""
 
 

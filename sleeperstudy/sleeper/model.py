@@ -21,7 +21,22 @@ from ..dem.advance_sleeper import advance_coupled, advance_sleeper_only
 from ..dem.contact.sleeper import MAXC, MAXF, WALL_LIKE, SleeperContacts, clear_history, contact_kext, find_candidates
 from ..dem.integrate import update_omega
 from ..dem.links import Links, Loads, make_links, no_loads
-from ..dem.state import NONFINITE, P_DT, P_SKIN, SPEED, Bodies
+from ..dem.state import (
+    N_EXT,
+    N_SIGNAL,
+    NONFINITE,
+    P_DT,
+    P_SKIN,
+    SPEED,
+    VIRTUAL_SPHERE,
+    X_COS_MERGE,
+    X_E,
+    X_MODE,
+    X_MU,
+    X_NU,
+    X_RADIUS,
+    Bodies,
+)
 from ..scene.assemble import make_bodies, make_spheres
 from ..scene.engine import InstabilityError, Scene, make_params, rebuild, run
 from .calibrate import CantileverResult, _profile, cantilever_mesh, network_stiffness
@@ -243,8 +258,10 @@ def add_sleeper(
     node_body = np.arange(first, first + shifted.n_nodes, dtype=np.int64)
     links = make_links(shifted.nodes, nb.quat, node_body, shifted.links, E, nu, shifted.radius, coh_n, coh_s)
     nk = link_kext(shifted, links, nb.mass, nb.inertia)
-    mode = WALL_LIKE if contact_radius == "wall_like" else 0
-    ext = [E_ext, nu_ext, mu_ext, mode, shifted.radius, math.cos(math.radians(theta_merge))]
+    ext = np.zeros(N_EXT)
+    ext[X_E], ext[X_NU], ext[X_MU] = E_ext, nu_ext, mu_ext
+    ext[X_MODE] = WALL_LIKE if contact_radius == "wall_like" else VIRTUAL_SPHERE
+    ext[X_RADIUS], ext[X_COS_MERGE] = shifted.radius, math.cos(math.radians(theta_merge))
     sc = empty_contacts(shifted, node_body, scene.spheres.radius.shape[0], ext)
     model = SleeperModel(
         shifted,
@@ -267,7 +284,7 @@ def railhead_loads(
     """Vertical railhead forces on the top nodes (``sleeper.railhead_shares``: ``equal`` over
     the ``n`` nearest, or ``consistent`` interpolation between the bracketing stations).
 
-    signal: (8,) record of dem.pfm_links.load_signal, in N per railhead (downward positive).
+    signal: (N_SIGNAL,) record of dem.links.load_signal (dem.state.*_signal), in N per railhead (downward positive).
     Sets and returns ``model.loads``.
     """
     nodes, share, group = [], [], []
@@ -276,7 +293,7 @@ def railhead_loads(
         nodes += sel.tolist()
         share += [[0.0, 0.0, -float(wi)] for wi in w]
         group += [g] * len(sel)
-    sig = np.zeros(8)
+    sig = np.zeros(N_SIGNAL)
     sig[: len(signal)] = signal
     model.loads = Loads(
         np.array(nodes, np.int64), np.array(share, float), np.array(group, np.int64), np.asarray(factors, float), sig

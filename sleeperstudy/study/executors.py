@@ -17,13 +17,14 @@ from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
 from typing import Any
 
+from ..errors import SleeperstudyError
 from .graph import RunGraph, RunNode
 from .progress import NullReporter, Reporter
 from .store import RunStore
 from .worker import PhaseRunners, RunFailed, execute_node
 
 
-class ExecutorError(RuntimeError):
+class ExecutorError(SleeperstudyError, RuntimeError):
     """Bad executor settings (one line)."""
 
 

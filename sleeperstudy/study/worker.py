@@ -14,13 +14,14 @@ from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
+from ..errors import SleeperstudyError
 from .graph import node_from_payload
 from .store import ProgressWriter, RunStore
 
 PhaseRunners = Mapping[str, Callable[..., dict]]
 
 
-class RunFailed(RuntimeError):
+class RunFailed(SleeperstudyError, RuntimeError):
     """A phase function raised; ``args = (key, one-line message)``."""
 
     def __init__(self, key: str, message: str) -> None:

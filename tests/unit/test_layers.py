@@ -11,10 +11,11 @@ import sleeperstudy
 
 PACKAGE = Path(sleeperstudy.__file__).parent
 
-# bottom to top: a module may import its own layer's modules and any layer below it
+# bottom to top: a module may import its own layer's modules and any layer below it; the
+# package's top-level modules (``sleeperstudy``, ``sleeperstudy.errors``) are below them all
 LAYERS = ["config", "dem", "io", "scene", "sleeper", "protocols", "study", "report", "convergence", "tools", "cli"]
 # io reads and writes stored runs without pulling in the kernels (numba) or the engine
-IO_MAY_IMPORT = {"sleeperstudy.config", "sleeperstudy.dem.state", "sleeperstudy.io", "sleeperstudy"}
+IO_MAY_IMPORT = {"sleeperstudy.config", "sleeperstudy.dem.state", "sleeperstudy.errors", "sleeperstudy.io", "sleeperstudy"}
 
 
 def _modules() -> dict[str, Path]:
@@ -62,6 +63,11 @@ def _layer(module: str) -> int:
 def test_every_subpackage_has_a_layer():
     subpackages = {p.name for p in PACKAGE.iterdir() if (p / "__init__.py").exists()}
     assert subpackages <= set(LAYERS), sorted(subpackages - set(LAYERS))
+
+
+def test_the_only_top_level_modules_are_the_bottom_layer():
+    top = {m for m in _modules() if m.count(".") == 1 and m.split(".")[1] not in LAYERS}
+    assert top == {"sleeperstudy.errors"}, sorted(top)
 
 
 def test_imports_never_go_up_a_layer():

@@ -43,10 +43,8 @@ from .law import contact_force, linear_stiffness, viscous_coefficient
 MAXC = 4  # contacts per (sphere, sleeper)
 MAXF = 24  # overlapping facets examined per sphere (overflow is flagged)
 
-# external parameter record columns
-X_E, X_NU, X_MU, X_MODE, X_RADIUS, X_COS_MERGE = 0, 1, 2, 3, 4, 5
-VIRTUAL_SPHERE = 0
-WALL_LIKE = 1
+# external parameter record columns and contact-radius modes: named in dem.state
+from ..state import VIRTUAL_SPHERE, WALL_LIKE, X_COS_MERGE, X_E, X_MODE, X_MU, X_NU, X_RADIUS  # noqa: E402, F401
 
 # feature keys: type + 4 * id
 F_FACE, F_EDGE, F_NODE = 0, 1, 2
