@@ -16,6 +16,8 @@ from pathlib import Path
 import h5py
 import numpy as np
 
+from sleeperstudy.io.results import phase_summary
+
 TABLE_7 = {"clumps": (8979, 9012), "mass": (1476.0, 1482.0), "height": (0.2943, 0.2956), "porosity": (0.4013, 0.4043)}
 
 
@@ -46,8 +48,7 @@ def main() -> None:
     ap.add_argument("run_dir", type=Path)
     ap.add_argument("--json", type=Path)
     a = ap.parse_args()
-    name = "summary.json" if (a.run_dir / "summary.json").exists() else "bed_summary.json"
-    summary = json.loads((a.run_dir / name).read_text())
+    summary = phase_summary(a.run_dir)  # result.h5 /summary: also there for a run outside a store
     spec = json.loads((a.run_dir / "spec.json").read_text())["spec"]
     rows = summary["stages"]
     total_wall = sum(r["wall_time"] for r in rows)

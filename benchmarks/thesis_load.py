@@ -16,17 +16,17 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from sleeperstudy.io.results import read_results
+from sleeperstudy.io.results import phase_summary, read_results
 from sleeperstudy.sleeper.profile_shape import w_shape
 
 THESIS = dict(contacts_min=30, contacts_max=70, force_balance_percent=4.06, target_wall_min=45.0)
 
 
 def _summary(run_dir: Path, phase: str) -> dict:
-    for name in (f"{phase}_summary.json", "summary.json"):
-        if (run_dir / name).exists():
-            return json.loads((run_dir / name).read_text())
-    raise FileNotFoundError(f"{run_dir}: no summary (is the {phase} run finished?)")
+    summary = phase_summary(run_dir)  # result.h5 /summary
+    if summary.get("phase") != phase:
+        raise FileNotFoundError(f"{run_dir}: no {phase} summary (is the {phase} run finished?)")
+    return summary
 
 
 def load_steps(run_dir: Path, summary: dict) -> int:

@@ -1,8 +1,7 @@
-"""Read a finished run's measurements in the shape ``pipeline.RESULT_KEYS`` documents."""
+"""Read a finished run's measurements in the shape ``io.schema.RESULT_KEYS`` documents."""
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
@@ -55,9 +54,11 @@ def _health(summary: dict) -> dict:
                 peak_overlap_ratio=h.get("peak_overlap_ratio"))  # fmt: skip
 
 
-def read_json_summary(run_dir: Path) -> dict:
-    for name in ("load_summary.json", "placement_summary.json", "bed_summary.json"):
-        p = Path(run_dir) / name
-        if p.exists():
-            return json.loads(p.read_text())
-    return {}
+def phase_summary(run_dir: Path) -> dict:
+    """The phase summary of a finished run: ``result.h5`` ``/summary`` (the study store keeps
+    the same dict as ``summary.json``; older runs also have a ``<phase>_summary.json`` copy, which
+    nothing reads any more)."""
+    path = Path(run_dir) / S.RESULT_FILE
+    if not path.exists():
+        raise NotFoundError(f"results: {path} does not exist (is the run finished?)")
+    return read_summary(path)

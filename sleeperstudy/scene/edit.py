@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..dem.state import Bodies, Spheres, Walls, empty_pairs
+from ..dem.state import M_E, M_MU, M_NU, Bodies, Spheres, Walls, empty_pairs
 from .engine import Scene, refresh_dt
 
 
@@ -59,11 +59,11 @@ def set_material(scene: Scene, row: int, E=None, nu=None, mu=None) -> None:
     """Change a material row; contacts use it from the next step (kn, ks are computed from
     the current materials every step), and the time step is refreshed."""
     if E is not None:
-        scene.mats[row, 0] = E
+        scene.mats[row, M_E] = E
     if nu is not None:
-        scene.mats[row, 1] = nu
+        scene.mats[row, M_NU] = nu
     if mu is not None:
-        scene.mats[row, 2] = mu
+        scene.mats[row, M_MU] = mu
     refresh_dt(scene)
 
 

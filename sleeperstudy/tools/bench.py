@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from ..dem._jit import set_threads
+from ..dem.state import M_E, M_MU
 from ..io.checkpoint import load_checkpoint, save_checkpoint
 from ..scene import engine
 from ..scene.edit import spatial_sort
@@ -29,8 +30,8 @@ def build_bench_bed(clumps: int, seed: int = 0) -> engine.Scene:
     mu 0.01), then switch to kieselkalk (30 GPa, mu 0.45) and relax: a dense resting bed."""
     scene = drop_scene(clumps, seed=seed, box=(3.5, 1.0, 1.5), E=0.3e9, mu=0.01)
     engine.run(scene, duration=0.6, chunk=2000)
-    scene.mats[0, 0] = BENCH_E
-    scene.mats[0, 2] = BENCH_MU
+    scene.mats[0, M_E] = BENCH_E
+    scene.mats[0, M_MU] = BENCH_MU
     engine.refresh_dt(scene)
     engine.run(scene, duration=0.05, chunk=2000)
     return scene

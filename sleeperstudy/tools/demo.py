@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..dem.state import WALL_FLOOR
 from ..io import schema as S
 from ..io.checkpoint import save_checkpoint
 from ..io.timeseries import append_rows, write_summary
@@ -55,7 +56,7 @@ def run_demo(out: Path, clumps: int = 300, duration: float = 0.5, seed: int = 0)
                     time=d.time,
                     kinetic_energy=d.kinetic,
                     contacts=d.contacts_sphere + d.contacts_wall,
-                    floor_force=sc.walls.force[0, 2],
+                    floor_force=sc.walls.force[WALL_FLOOR, 2],
                     dt=d.dt,
                 ),
             )
@@ -80,7 +81,7 @@ def run_demo(out: Path, clumps: int = 300, duration: float = 0.5, seed: int = 0)
         sphere_steps_per_s=steps * scene.spheres.radius.size / wall,
         kinetic_energy=d.kinetic,
         contacts=d.contacts_sphere + d.contacts_wall,
-        floor_force_ratio=float(-scene.walls.force[0, 2] / weight),
+        floor_force_ratio=float(-scene.walls.force[WALL_FLOOR, 2] / weight),
         dt=d.dt,
     )
     write_summary(out, res)

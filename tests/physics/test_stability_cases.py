@@ -30,7 +30,8 @@ from sleeperstudy.io.results import read_results
 from sleeperstudy.io.timeseries import read_group
 from sleeperstudy.protocols.bed import build_rainfall, prepare_bed, stages_for
 from sleeperstudy.protocols.job import RESUME_FILE, Job
-from sleeperstudy.protocols.placement import load_upstream, place_over_bed, sleeper_mesh
+from sleeperstudy.protocols.placement import place_over_bed
+from sleeperstudy.protocols.upstream import load_upstream, sleeper_mesh
 from sleeperstudy.scene.edit import set_material, spatial_sort
 from sleeperstudy.scene.engine import InstabilityError, StabilityWarning, refresh_dt
 from sleeperstudy.sleeper.measure import sleeper_kinetic

@@ -1,12 +1,12 @@
 """Bed preparation (issue 3) on a tiny box: determinism, accounting, resume, statistics."""
 
-import json
 
 import numpy as np
 import pytest
 from phase_configs import tiny_config
 
 from sleeperstudy.io.checkpoint import load_checkpoint
+from sleeperstudy.io.results import phase_summary
 from sleeperstudy.protocols.bed import clump_count, prepare_bed, template_for
 from sleeperstudy.scene.bed_stats import porosity
 
@@ -54,8 +54,9 @@ def test_bed_is_compacted_below_the_trim_height_and_at_rest(beds):
     ke = np.sum(0.5 * scene.bodies.mass * (scene.bodies.vel**2).sum(axis=1))
     assert ke / s["clumps"] < 1e-3  # J per clump, the small preset's settling scale
     assert s["coordination"] > 1.5  # sphere-sphere only; in a box this narrow many contacts are wall contacts
-    saved = json.loads((run_dir / "bed_summary.json").read_text())
+    saved = phase_summary(run_dir)  # result.h5 /summary, the one stored copy
     assert saved["clumps"] == s["clumps"]
+    assert not (run_dir / "bed_summary.json").exists()
 
 
 def test_resume_after_interruption_equals_uninterrupted_run(beds, tmp_path):

@@ -9,7 +9,7 @@ from phase_configs import tiny_config
 
 from sleeperstudy.cli.phase_cmds import run_phase
 from sleeperstudy.io.checkpoint import load_checkpoint
-from sleeperstudy.io.results import read_results
+from sleeperstudy.io.results import phase_summary, read_results
 from sleeperstudy.protocols.loading import cyclic_load
 from sleeperstudy.study.graph import run_id
 
@@ -110,7 +110,7 @@ def test_resume_during_cyclic_loading_equals_uninterrupted_run(store, tmp_path):
 def test_every_phase_reports_its_numerical_health_and_closes_its_energy_balance(store):
     _, runs = store
     _, summary, run_dir = runs[8e3]
-    placed = json.loads(next(run_dir.parent.glob("placement-*/placement_summary.json")).read_text())
+    placed = phase_summary(next(run_dir.parent.glob("placement-*")))
     for h in (summary["health"], placed["health"]):
         assert 0 < h["dt"] <= h["dt_safety"] * h["dt_critical"] * (1 + 1e-12)
         assert h["dt_limiting_body"] >= 0

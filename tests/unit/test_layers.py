@@ -15,7 +15,9 @@ PACKAGE = Path(sleeperstudy.__file__).parent
 # package's top-level modules (``sleeperstudy``, ``sleeperstudy.errors``) are below them all
 LAYERS = ["config", "dem", "io", "scene", "sleeper", "protocols", "study", "report", "convergence", "tools", "cli"]
 # io reads and writes stored runs without pulling in the kernels (numba) or the engine
-IO_MAY_IMPORT = {"sleeperstudy.config", "sleeperstudy.dem.state", "sleeperstudy.errors", "sleeperstudy.io", "sleeperstudy"}
+IO_MAY_IMPORT = {
+    "sleeperstudy.config", "sleeperstudy.dem.state", "sleeperstudy.errors", "sleeperstudy.io", "sleeperstudy",
+}  # fmt: skip
 
 
 def _modules() -> dict[str, Path]:
