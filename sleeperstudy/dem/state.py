@@ -194,11 +194,13 @@ class Scene:
     params: np.ndarray  # (N_PARAMS,) see dem.state.P_*
     clock: np.ndarray = field(default_factory=lambda: np.zeros(1))  # [s]
     step: np.ndarray = field(default_factory=lambda: np.zeros(1, np.int64))
-    # time-step bookkeeping: safety factor, fixed dt (0 = automatic), critical dt, limiting body
+    # time-step bookkeeping (DT_* slots): safety factor, fixed dt (0 = automatic), critical dt, limiting body
     dt_info: np.ndarray = field(default_factory=lambda: np.array([0.7, 0.0, np.inf, -1.0]))
     rebuilds: np.ndarray = field(default_factory=lambda: np.zeros(1, np.int64))
     # largest overlap / radius seen since the last reset (health report)
     peak_overlap: np.ndarray = field(default_factory=lambda: np.zeros(1))
+    # a fixed dt above the stable limit has been warned about (once per scene; not saved)
+    dt_warned: bool = False
 
     @property
     def time(self) -> float:

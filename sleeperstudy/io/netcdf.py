@@ -28,6 +28,7 @@ import xarray as xr
 
 from ..config.models import RunConfig
 from ..errors import ResultsError
+from .results import read_results
 from .schema import RESULT_KEYS
 
 LEVELS = ("min", "max")
@@ -134,12 +135,12 @@ def build_dataset(
     graph, store
         The study's run graph and :class:`~sleeperstudy.study.store.RunStore`.
     read : callable, optional
-        ``read(run_dir) -> dict`` (default :func:`sleeperstudy.pipeline.read_results`).
+        ``read(run_dir) -> dict`` (default :func:`sleeperstudy.io.results.read_results`).
     study : Study, optional
         For the global attributes.
     """
     if read is None:
-        from .results import read_results as read
+        read = read_results
     keys: list[str] = []
     points: list[dict] = []
     for point, key in graph.loads:

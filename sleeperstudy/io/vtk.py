@@ -16,9 +16,11 @@ import json
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
+import h5py
 import numpy as np
 
 from ..errors import ResultsError
+from .checkpoint import load_checkpoint
 
 _HEADER = '<?xml version="1.0"?>\n<VTKFile type="{kind}" version="1.0" byte_order="LittleEndian">\n'
 
@@ -102,8 +104,6 @@ def _find(h5, want: str, ndim: int, cols: int | None = None, kind: str = "f", un
     found = []
 
     def visit(name, obj):
-        import h5py
-
         if not isinstance(obj, h5py.Dataset) or obj.ndim != ndim or obj.dtype.kind not in kind:
             return
         if cols is not None and obj.shape[-1] != cols:
@@ -119,8 +119,6 @@ def _find(h5, want: str, ndim: int, cols: int | None = None, kind: str = "f", un
 
 def read_state_h5(path: Path) -> dict:
     """Spheres, sleeper surface and clock of a checkpoint, by scanning the HDF5 for their arrays."""
-    import h5py
-
     with h5py.File(path, "r") as h5:
         pos = _find(h5, "pos", 2, 3, under=("sphere",))
         radius = _find(h5, "radius", 1, under=("sphere",))
@@ -176,23 +174,18 @@ def read_state(path: Path) -> dict:
     the file, otherwise scans the HDF5 for sphere and sleeper arrays.
     """
     try:
-        from .checkpoint import load_checkpoint
-    except ImportError:  # pragma: no cover - the lead's module is part of the package
-        load_checkpoint = None
-    if load_checkpoint is not None:
-        try:
-            scene, meta = load_checkpoint(path)
-        except Exception:  # noqa: BLE001 - not a sleeperstudy checkpoint: scan it instead
-            scene = None
-        if scene is not None:
-            nodes, tri = _sleeper_from_extra(scene, meta.get("extra", {}))
-            return {
-                "pos": np.asarray(scene.spheres.pos),
-                "radius": np.asarray(scene.spheres.radius),
-                "nodes": nodes,
-                "triangles": tri,
-                "time": float(np.ravel(scene.clock)[0]),
-            }
+        scene, meta = load_checkpoint(path)
+    except Exception:  # noqa: BLE001 - not a sleeperstudy checkpoint: scan it instead
+        scene = None
+    if scene is not None:
+        nodes, tri = _sleeper_from_extra(scene, meta.get("extra", {}))
+        return {
+            "pos": np.asarray(scene.spheres.pos),
+            "radius": np.asarray(scene.spheres.radius),
+            "nodes": nodes,
+            "triangles": tri,
+            "time": float(np.ravel(scene.clock)[0]),
+        }
     return read_state_h5(path)
 
 

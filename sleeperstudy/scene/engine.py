@@ -9,6 +9,7 @@ import math
 import warnings
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from ..dem import diagnostics, neighbours, timestep
@@ -116,7 +117,7 @@ def refresh_dt(scene: Scene) -> None:
     if not math.isfinite(scene.params[P_DT]) or scene.params[P_DT] <= 0.0:
         crit = scene.dt_info[DT_CRITICAL]
         raise InstabilityError(f"time step: no finite stable step (critical {crit:.3g} s); give a fixed dt")
-    if 0.0 < fixed and fixed > scene.dt_info[DT_CRITICAL] and not getattr(scene, "dt_warned", False):
+    if 0.0 < fixed and fixed > scene.dt_info[DT_CRITICAL] and not scene.dt_warned:
         # checked before the steps that use it; once per scene object (rebuilds are frequent)
         scene.dt_warned = True
         warnings.warn(
@@ -155,8 +156,6 @@ PARALLEL_MIN_SPHERES = 4000
 
 def use_parallel(scene: Scene) -> bool:
     """Parallel stage kernels only where they pay: several threads and a large system."""
-    import numba
-
     return numba.get_num_threads() > 1 and scene.spheres.radius.size >= PARALLEL_MIN_SPHERES
 
 

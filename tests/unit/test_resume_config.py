@@ -1,4 +1,4 @@
-"""Resuming a checkpoint written by an older version of the models (scene.protocol)."""
+"""Resuming a checkpoint written by an older version of the models (protocols.job)."""
 
 import json
 
@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from sleeperstudy.config.models import preset
+from sleeperstudy.errors import SleeperstudyError
 from sleeperstudy.protocols import job as protocol
 from sleeperstudy.protocols.job import Job, same_phase_config
 from sleeperstudy.scene.assemble import make_bodies, make_spheres, make_walls
@@ -54,3 +55,22 @@ def test_a_mid_stage_checkpoint_without_an_energy_start_resumes(tmp_path, monkey
     job.advance(ctl, chunk=10)
     assert "settle" in job.stage_energy and "e_start" not in ctl
     assert job.health()["energy"]["relative_error"] == pytest.approx(0.0, abs=1e-12)
+
+
+def test_a_checkpoint_of_another_configuration_is_a_one_line_project_error(tmp_path):
+    """Resuming over another configuration's checkpoint stops with the project's error (the
+    CLI prints it as one line), which is still a RuntimeError for older callers."""
+    c = np.array([[0.0, 0.0, 0.02]])
+    b = make_bodies(c, np.full(1, 0.1), np.full((1, 3), 1.6e-5), first_sphere=np.arange(2))
+    s = make_spheres(np.arange(1), np.zeros((1, 3)), np.full(1, 0.02), np.zeros(1, np.int64))
+    mats = np.array([[30e9, 0.2, 0.45, 2660.0]])
+    cfg = preset("small")
+    job = Job(tmp_path, "bed", _json(cfg))
+    job.scene = new_scene(b, s, make_walls([], 1), mats, make_params())
+    job.save(1, {})
+    d = cfg.model_dump()
+    d["ballast"]["E"] = 1e9
+    other = Job(tmp_path, "bed", _json(type(cfg).model_validate(d)))
+    with pytest.raises(SleeperstudyError, match="written for another configuration") as err:
+        other.try_resume()
+    assert isinstance(err.value, RuntimeError)
