@@ -2,7 +2,7 @@
 
 Layout
 ------
-Load results (``pipeline.RESULT_KEYS["load"]``) are reshaped so that every quantity sampled at
+Load results (``io.schema.RESULT_KEYS["load"]``) are reshaped so that every quantity sampled at
 the load extremes gets the dims ``(cycle, level)`` (``level`` 0 = minimum, 1 = maximum;
 ``cycle`` from ``sample_cycle``), then stacked over runs with NaN padding:
 

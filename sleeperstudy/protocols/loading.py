@@ -38,7 +38,7 @@ def apply_numerics(scene, model, cfg: RunConfig) -> None:
 def match_sleeper(scene, model, cfg: RunConfig):
     """The placed sleeper, or, when this run's ``sleeper`` asks for another discretisation of
     the same prism (stations, node density, link modulus), that mesh swapped in on the same
-    ballast (scene.remesh; ``sleeperstudy convergence --knob remesh``). Ordinary runs: the
+    ballast (sleeper.remesh; ``sleeperstudy convergence --knob remesh``). Ordinary runs: the
     placed sleeper, untouched."""
     s = cfg.sleeper
     mesh = sleeper_mesh(cfg)
