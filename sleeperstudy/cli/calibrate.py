@@ -12,7 +12,7 @@ from pathlib import Path
 import typer
 
 from ..config.models import Cantilever, Sleeper
-from .common import clean_errors, emit
+from .common import UserError, clean_errors, emit
 
 _S, _C = Sleeper(), Cantilever()  # the defaults: config/models.py's thesis sleeper and cantilever
 
@@ -38,9 +38,9 @@ def calibrate_command(
         from ..sleeper.calibrate import calibrate
 
         if min(target_mass, e_real, width, height, length, node_radius, force) <= 0:
-            raise ValueError("target mass, E_real, width, height, length, node radius and force must be > 0")
+            raise UserError("target mass, E_real, width, height, length, node radius and force must be > 0")
         if node_radius >= 0.5 * min(width, height):
-            raise ValueError(f"node radius {node_radius} m must be below half the width and height")
+            raise UserError(f"node radius {node_radius} m must be below half the width and height")
         internal = _S.internal.model_copy(update={"nu": nu})
         sleeper = _S.model_copy(update=dict(length=length, width=width, height=height, stations=stations,
                                             node_radius=node_radius, internal=internal))  # fmt: skip

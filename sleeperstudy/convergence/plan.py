@@ -10,11 +10,12 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 from ..config.models import RunConfig
+from ..errors import SleeperstudyError
 
 SCOPES = ("load", "placement", "bed")
 
 
-class ConvergenceError(ValueError):
+class ConvergenceError(SleeperstudyError, ValueError):
     """Bad convergence input; the message names the option, the value and what is allowed."""
 
 

@@ -2,7 +2,7 @@
 
 Layout
 ------
-Load results (``pipeline.RESULT_KEYS["load"]``) are reshaped so that every quantity sampled at
+Load results (``io.schema.RESULT_KEYS["load"]``) are reshaped so that every quantity sampled at
 the load extremes gets the dims ``(cycle, level)`` (``level`` 0 = minimum, 1 = maximum;
 ``cycle`` from ``sample_cycle``), then stacked over runs with NaN padding:
 
@@ -27,6 +27,8 @@ import numpy as np
 import xarray as xr
 
 from ..config.models import RunConfig
+from ..errors import ResultsError
+from .results import read_results
 from .schema import RESULT_KEYS
 
 LEVELS = ("min", "max")
@@ -133,12 +135,12 @@ def build_dataset(
     graph, store
         The study's run graph and :class:`~sleeperstudy.study.store.RunStore`.
     read : callable, optional
-        ``read(run_dir) -> dict`` (default :func:`sleeperstudy.pipeline.read_results`).
+        ``read(run_dir) -> dict`` (default :func:`sleeperstudy.io.results.read_results`).
     study : Study, optional
         For the global attributes.
     """
     if read is None:
-        from .results import read_results as read
+        read = read_results
     keys: list[str] = []
     points: list[dict] = []
     for point, key in graph.loads:
@@ -146,7 +148,7 @@ def build_dataset(
             keys.append(key)
             points.append(point)
     if not keys:
-        raise ValueError("no finished load run in the store for this study (run `sleeperstudy run` first)")
+        raise ResultsError("no finished load run in the store for this study (run `sleeperstudy run` first)")
     runs = [_load_run_dataset(read(store.run_dir(k))) for k in keys]
     configs = [graph.nodes[k].config for k in keys]
     bed_keys = [graph.upstream(k)[-1] for k in keys]

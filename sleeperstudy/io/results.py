@@ -1,4 +1,4 @@
-"""Read a finished run's measurements in the shape ``pipeline.RESULT_KEYS`` documents."""
+"""Read a finished run's measurements in the shape ``io.schema.RESULT_KEYS`` documents."""
 
 from __future__ import annotations
 
@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..errors import NotFoundError, ResultsError
 from . import schema as S
 from .timeseries import read_group, read_summary
 
@@ -14,7 +15,7 @@ def read_results(run_dir: Path, phase: str | None = None, with_summary: bool = T
     run_dir = Path(run_dir)
     path = run_dir / S.RESULT_FILE
     if not path.exists():
-        raise FileNotFoundError(f"results: {path} does not exist (is the run finished?)")
+        raise NotFoundError(f"results: {path} does not exist (is the run finished?)")
     summary = read_summary(path) if with_summary else {}
     phase = phase or summary.get("phase")
     if phase == "bed":
@@ -42,7 +43,7 @@ def read_results(run_dir: Path, phase: str | None = None, with_summary: bool = T
         return out
     if phase == "placement":
         return {"summary": summary}
-    raise ValueError(f"results: {run_dir} has no phase summary; allowed phases: bed, placement, load")
+    raise ResultsError(f"results: {run_dir} has no phase summary; allowed phases: bed, placement, load")
 
 
 def _health(summary: dict) -> dict:
@@ -51,3 +52,13 @@ def _health(summary: dict) -> dict:
     e = h.get("energy") or {}
     return dict(energy_balance_error=e.get("relative_error"), dt=h.get("dt"),
                 peak_overlap_ratio=h.get("peak_overlap_ratio"))  # fmt: skip
+
+
+def phase_summary(run_dir: Path) -> dict:
+    """The phase summary of a finished run: ``result.h5`` ``/summary`` (the study store keeps
+    the same dict as ``summary.json``; older runs also have a ``<phase>_summary.json`` copy, which
+    nothing reads any more)."""
+    path = Path(run_dir) / S.RESULT_FILE
+    if not path.exists():
+        raise NotFoundError(f"results: {path} does not exist (is the run finished?)")
+    return read_summary(path)

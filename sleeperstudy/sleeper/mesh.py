@@ -19,11 +19,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..config.models import Sleeper
+from ..errors import SleeperstudyError
 
 THESIS = Sleeper()  # prism_mesh's defaults: config/models.py's thesis sleeper
 
 
-class MeshError(ValueError):
+
+class MeshError(SleeperstudyError, ValueError):
     """A sleeper mesh that cannot be used; the message names the offending items."""
 
 
