@@ -60,8 +60,13 @@ def dual(fn):
     return pjit(fn), jit(fn)
 
 
-# below this many items a kernel called from Python runs its serial twin
+# below this many items a kernel called from Python runs its serial twin (scene.engine's
+# PARALLEL_MIN_SPHERES for the step kernels is this same number)
 AUTO_MIN_ITEMS = 4000
+
+# rows (spheres, bodies) per owner-computes block of the step kernels: each block unpacks
+# its namedtuple fields once, and the ledger is summed in block order
+BLOCK = 256
 
 
 def _items(args) -> int:

@@ -28,9 +28,10 @@ def check_step(worst_overlap, disp2, speed, bad, params):
 
 
 @jit
-def advance_ballast(bodies, spheres, pairs, walls, mats, params, clock, step, max_steps, t_end, parallel):
+def advance_ballast(bodies, spheres, pairs, walls, mats, params, laws, clock, step, max_steps, t_end, parallel):
     """Up to ``max_steps`` steps or until t_end; returns (status, steps done, worst overlap).
 
+    laws: Scene.laws, the contact law of each pair family (dem.contact.law).
     clock: (1,) [s] time, step: (1,) int64 step counter, both advanced in place.
     parallel: run the parallel stage kernels (else their serial twins; same results).
     """
@@ -41,12 +42,12 @@ def advance_ballast(bodies, spheres, pairs, walls, mats, params, clock, step, ma
     while n < max_steps and clock[0] < t_end - 0.5 * dt:
         move_walls(walls, clock[0])
         if parallel:
-            ov = pair_forces(bodies, spheres, pairs, mats, params)
-            ov = max(ov, sphere_forces(bodies, spheres, pairs, walls, mats, params))
+            ov = pair_forces(bodies, spheres, pairs, mats, params, laws)
+            ov = max(ov, sphere_forces(bodies, spheres, pairs, walls, mats, params, laws))
             disp2, speed, bad = integrate_bodies(bodies, spheres, params)
         else:
-            ov = pair_forces_serial(bodies, spheres, pairs, mats, params)
-            ov = max(ov, sphere_forces_serial(bodies, spheres, pairs, walls, mats, params))
+            ov = pair_forces_serial(bodies, spheres, pairs, mats, params, laws)
+            ov = max(ov, sphere_forces_serial(bodies, spheres, pairs, walls, mats, params, laws))
             disp2, speed, bad = integrate_bodies_serial(bodies, spheres, params)
         clock[0] += dt
         step[0] += 1

@@ -8,20 +8,17 @@ links + contact reactions + prescribed load), then the shared integrator and ``c
 
 import math
 
+import numpy as np
+
 from ._jit import jit
 from .advance import check_step
 from .contact.pairs import pair_forces
-from .contact.sleeper import node_displacement2, sleeper_contacts
+from .contact.sleeper import node_displacement2, sleeper_contact_forces
 from .contact.sphere_totals import sphere_forces
-from .integrate import integrate_bodies
+from .integrate import integrate_bodies, sign
 from .links import gather_range, link_range, load_signal
-from .state import OK, P_DAMPING, P_DT, P_E_LOADS, P_GX, P_GY, P_GZ, REBUILD
+from .state import N_FAMILIES, N_LAW, OK, P_DAMPING, P_DT, P_E_LOADS, P_GX, P_GY, P_GZ, REBUILD
 from .walls import move_walls, sum_wall_forces
-
-
-@jit
-def _sign(x):
-    return 1.0 if x > 0.0 else (-1.0 if x < 0.0 else 0.0)
 
 
 @jit
@@ -62,7 +59,7 @@ def integrate_nodes(bodies, params):
             a = (b_fext[b, k] + m * gk) / m
             v = b_vel[b, k]
             if lam > 0.0:
-                a *= 1.0 - lam * _sign(a * (v + 0.5 * dt * a))
+                a *= 1.0 - lam * sign(a * (v + 0.5 * dt * a))
             v += a * dt
             b_vel[b, k] = v
             b_pos[b, k] += v * dt
@@ -73,9 +70,9 @@ def integrate_nodes(bodies, params):
             L2 = inertia * b_omega[b, 2]
             T0, T1, T2 = b_text[b, 0], b_text[b, 1], b_text[b, 2]
             if lam > 0.0:
-                T0 *= 1.0 - lam * _sign(T0 * b_omega[b, 0])
-                T1 *= 1.0 - lam * _sign(T1 * b_omega[b, 1])
-                T2 *= 1.0 - lam * _sign(T2 * b_omega[b, 2])
+                T0 *= 1.0 - lam * sign(T0 * b_omega[b, 0])
+                T1 *= 1.0 - lam * sign(T1 * b_omega[b, 1])
+                T2 *= 1.0 - lam * sign(T2 * b_omega[b, 2])
             L0 += T0 * dt
             L1 += T1 * dt
             L2 += T2 * dt
@@ -181,8 +178,9 @@ def advance_sleeper_only(bodies, links, loads, cforce, ctorque, params, clock, s
 
 
 @jit
-def advance_coupled(bodies, spheres, pairs, walls, mats, params, links, loads, sc, clock, step, max_steps, t_end):
-    """Ballast + sleeper. ``sc`` is the SleeperContacts record (pfm_contacts).
+def coupled_steps(bodies, spheres, pairs, walls, mats, params, laws, links, loads, sc, clock, step, max_steps, t_end):
+    """Ballast + sleeper. ``sc`` is the SleeperContacts record (dem.contact.sleeper), ``laws``
+    the contact law of each pair family (Scene.laws, dem.contact.law).
 
     Returns (status, steps done, worst overlap ratio, link state changes). REBUILD is returned
     when a sphere or a sleeper node moved more than skin/2 since the last rebuild (then the
@@ -195,9 +193,9 @@ def advance_coupled(bodies, spheres, pairs, walls, mats, params, links, loads, s
     changed = 0
     while n < max_steps and clock[0] < t_end - 0.5 * dt:
         move_walls(walls, clock[0])
-        ov = pair_forces(bodies, spheres, pairs, mats, params)
-        ov = max(ov, sphere_forces(bodies, spheres, pairs, walls, mats, params))
-        ov = max(ov, sleeper_contacts(bodies, spheres, mats, params, sc))
+        ov = pair_forces(bodies, spheres, pairs, mats, params, laws)
+        ov = max(ov, sphere_forces(bodies, spheres, pairs, walls, mats, params, laws))
+        ov = max(ov, sleeper_contact_forces(bodies, spheres, mats, params, sc, laws))
         changed += sleeper_internal(bodies, links, loads, clock[0], sc.cforce, sc.ctorque)
         disp2, speed, bad = integrate_bodies(bodies, spheres, params)
         # the loads of this step over the displacement v_new dt (the ledger's load work)
@@ -214,3 +212,13 @@ def advance_coupled(bodies, spheres, pairs, walls, mats, params, links, loads, s
     move_walls(walls, clock[0])
     sum_wall_forces(walls)
     return status, n, worst, changed
+
+
+def advance_coupled(bodies, spheres, pairs, walls, mats, params, links, loads, sc, clock, step, max_steps, t_end,
+                    laws=None):  # fmt: skip
+    """:func:`coupled_steps` called from Python; ``laws`` is Scene.laws (None: the linear
+    law on every pair family, for callers that predate the law table)."""
+    if laws is None:
+        laws = np.zeros((N_FAMILIES, N_LAW))
+    return coupled_steps(bodies, spheres, pairs, walls, mats, params, laws, links, loads, sc, clock, step,
+                            max_steps, t_end)  # fmt: skip

@@ -3,8 +3,8 @@
 import numpy as np
 
 from ._jit import auto, prange
-from .contact.law import linear_stiffness
-from .state import M_E, M_NU
+from .contact.law import stiffness, stored_energy
+from .state import FAMILY_PAIR, FAMILY_WALL, L_MODEL, M_E, M_NU
 
 
 @auto
@@ -22,9 +22,12 @@ def kinetic_energy(bodies):
 
 
 @auto
-def pair_energy_and_count(spheres, pairs, mats):
-    """(elastic energy 1/2 f_n^2/kn + 1/2 |f_s|^2/ks [J], contacts) over sphere pairs."""
+def pair_energy_and_count(spheres, pairs, mats, laws):
+    """(elastic energy [J], contacts) over sphere pairs: the law's stored_energy (linear:
+    1/2 kn overlap^2 + 1/2 |f_s|^2/ks); ``laws`` is Scene.laws."""
     ns = spheres.radius.shape[0]
+    law = laws[FAMILY_PAIR]
+    model = int(law[L_MODEL])
     energy = 0.0
     count = 0
     for i in prange(ns):
@@ -35,20 +38,25 @@ def pair_energy_and_count(spheres, pairs, mats):
                 continue
             j = pairs.j[p]
             mj = spheres.mat[j]
-            kn, ks = linear_stiffness(
-                mats[mi, M_E], spheres.radius[i], mats[mi, M_NU], mats[mj, M_E], spheres.radius[j], mats[mj, M_NU]
-            )
+            kn, ks = stiffness(
+                model, law, mats[mi, M_E], spheres.radius[i], mats[mi, M_NU], mats[mj, M_E], spheres.radius[j],
+                mats[mj, M_NU], ov,
+            )  # fmt: skip
             fs = pairs.fs[p]
             fs2 = fs[0] * fs[0] + fs[1] * fs[1] + fs[2] * fs[2]
-            energy += 0.5 * kn * ov * ov + (0.5 * fs2 / ks if ks > 0.0 else 0.0)
+            e_n, e_s = stored_energy(model, law, kn, ks, ov, 0.0, fs2)
+            energy += e_n + e_s
             count += 1
     return energy, count
 
 
 @auto
-def wall_energy_and_count(spheres, walls, mats):
-    """(elastic energy [J], contacts) over sphere-wall contacts."""
+def wall_energy_and_count(spheres, walls, mats, laws):
+    """(elastic energy [J], contacts) over sphere-wall contacts: the law's stored_energy
+    from the stored forces (linear: 1/2 f_n^2/kn + 1/2 |f_s|^2/ks); ``laws`` is Scene.laws."""
     ns = spheres.radius.shape[0]
+    law = laws[FAMILY_WALL]
+    model = int(law[L_MODEL])
     nw = walls.mode.shape[0]
     energy = 0.0
     count = 0
@@ -62,10 +70,11 @@ def wall_energy_and_count(spheres, walls, mats):
             if f[0] == 0.0 and f[1] == 0.0 and f[2] == 0.0:
                 continue
             mw = walls.mat[w]
-            kn, ks = linear_stiffness(mats[ms, M_E], r, mats[ms, M_NU], mats[mw, M_E], r, mats[mw, M_NU])
+            kn, ks = stiffness(model, law, mats[ms, M_E], r, mats[ms, M_NU], mats[mw, M_E], r, mats[mw, M_NU], 0.0)
             h = walls.hist[s, w]
             hs2 = h[0] * h[0] + h[1] * h[1] + h[2] * h[2]
             fn = np.sqrt(max(f[0] * f[0] + f[1] * f[1] + f[2] * f[2] - hs2, 0.0))
-            energy += 0.5 * fn * fn / kn + (0.5 * hs2 / ks if ks > 0.0 else 0.0)
+            e_n, e_s = stored_energy(model, law, kn, ks, 0.0, fn, hs2)
+            energy += e_n + e_s
             count += 1
     return energy, count

@@ -8,10 +8,10 @@ the ledger slots of the parameter record (dem.state P_E_*).
 import math
 
 from ._jit import jit
-from .contact.law import linear_stiffness
+from .contact.law import stiffness, stored_energy
 from .contact.sleeper import MAXC, WALL_LIKE, X_E, X_MODE, X_NU, X_RADIUS
 from .links import BROKEN, COHESION_LOST
-from .state import M_E, M_NU
+from .state import FAMILY_SLEEPER, L_MODEL, M_E, M_NU
 
 
 @jit
@@ -50,15 +50,20 @@ def link_energy(bodies, links):
 
 
 @jit
-def sleeper_contact_energy(spheres, mats, sc):
-    """Spring energy of the sphere-sleeper contacts [J]: kn overlap^2 / 2 per contact of the
-    last evaluation, |f_s|^2 / 2 ks per active shear slot (ks depends only on the sphere)."""
+def sleeper_contact_energy(spheres, mats, sc, laws):
+    """Spring energy of the sphere-sleeper contacts [J] by the law of family FAMILY_SLEEPER
+    of ``laws`` (Scene.laws): the normal spring of each contact of the last evaluation (its
+    kn as evaluated), the shear spring of each active slot (ks depends only on the sphere);
+    linear: kn overlap^2 / 2 and |f_s|^2 / 2 ks."""
+    law = laws[FAMILY_SLEEPER]
+    model = int(law[L_MODEL])
     e = 0.0
     for ci in range(sc.n_eval[0]):
         for k in range(MAXC):
             ov = sc.c_overlap[ci, k]
             if ov > 0.0:
-                e += 0.5 * sc.c_kn[ci, k] * ov * ov
+                e_n, _ = stored_energy(model, law, sc.c_kn[ci, k], 0.0, ov, 0.0, 0.0)
+                e += e_n
     R = sc.ext[X_RADIUS]
     wall_like = sc.ext[X_MODE] == WALL_LIKE
     for s in range(sc.hactive.shape[0]):
@@ -71,7 +76,9 @@ def sleeper_contact_energy(spheres, mats, sc):
                 continue
             r = spheres.radius[s]
             ms = spheres.mat[s]
-            _, ks = linear_stiffness(mats[ms, M_E], r, mats[ms, M_NU], sc.ext[X_E], r if wall_like else R, sc.ext[X_NU])
-            if ks > 0.0:
-                e += 0.5 * hs2 / ks
+            kn, ks = stiffness(
+                model, law, mats[ms, M_E], r, mats[ms, M_NU], sc.ext[X_E], r if wall_like else R, sc.ext[X_NU], 0.0
+            )
+            _, e_s = stored_energy(model, law, kn, ks, 0.0, 0.0, hs2)
+            e += e_s
     return e

@@ -12,13 +12,14 @@ import math
 
 import numpy as np
 
-from ._jit import auto, dual, jit, prange
+from ._jit import BLOCK, auto, dual, jit, prange
 from .quaternion import rotate, rotate4
 from .state import P_DAMPING, P_DT, P_E_DAMP, P_GX, P_GY, P_GZ
 
 
 @jit
-def _sign(x):
+def sign(x):
+    """+1, -1 or 0 (the local damping's sign; also used by dem.advance_sleeper)."""
     return 1.0 if x > 0.0 else (-1.0 if x < 0.0 else 0.0)
 
 
@@ -101,7 +102,7 @@ def _integrate_block(lo, hi, bodies, spheres, dt, lam, g0, g1, g2):
             v = vel[b, k]
             if lam > 0.0:
                 a_free = a
-                a *= 1.0 - lam * _sign(a * (v + 0.5 * dt * a))
+                a *= 1.0 - lam * sign(a * (v + 0.5 * dt * a))
                 # the damping force times the mean of the old and new half-step velocities
                 # is exactly its share of the leapfrog kinetic-energy change
                 damp -= m * (a - a_free) * (v + 0.5 * a * dt) * dt
@@ -115,9 +116,9 @@ def _integrate_block(lo, hi, bodies, spheres, dt, lam, g0, g1, g2):
             dT0 = dT1 = dT2 = 0.0
             if lam > 0.0:
                 dT0, dT1, dT2 = T0, T1, T2
-                T0 *= 1.0 - lam * _sign(T0 * omega[b, 0])
-                T1 *= 1.0 - lam * _sign(T1 * omega[b, 1])
-                T2 *= 1.0 - lam * _sign(T2 * omega[b, 2])
+                T0 *= 1.0 - lam * sign(T0 * omega[b, 0])
+                T1 *= 1.0 - lam * sign(T1 * omega[b, 1])
+                T2 *= 1.0 - lam * sign(T2 * omega[b, 2])
                 dT0, dT1, dT2 = T0 - dT0, T1 - dT1, T2 - dT2
             I0, I1, I2 = inertia[b, 0], inertia[b, 1], inertia[b, 2]
             tb0, tb1, tb2 = rotate4(q0, -q1, -q2, -q3, T0, T1, T2)
@@ -169,8 +170,6 @@ def _integrate_block(lo, hi, bodies, spheres, dt, lam, g0, g1, g2):
                 disp2_max = d2
     return disp2_max, speed_max, bad, damp
 
-
-BLOCK = 256
 
 
 def _integrate_bodies(bodies, spheres, params):

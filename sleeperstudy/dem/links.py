@@ -35,6 +35,7 @@ from collections import namedtuple
 import numpy as np
 
 from ._jit import jit, pjit, prange
+from .quaternion import rotate4
 
 Links = namedtuple(
     "Links",
@@ -168,24 +169,15 @@ def rotation_vector(w, x, y, z):
     return f * x, f * y, f * z
 
 
-@jit
-def _rot(w, x, y, z, v0, v1, v2):
-    """v' = q v q* for q = (w, x, y, z) given as scalars (no array views in the link loop)."""
-    t0 = 2.0 * (y * v2 - z * v1)
-    t1 = 2.0 * (z * v0 - x * v2)
-    t2 = 2.0 * (x * v1 - y * v0)
-    return v0 + w * t0 + (y * t2 - z * t1), v1 + w * t1 + (z * t0 - x * t2), v2 + w * t2 + (x * t1 - y * t0)
-
-
 # Work is handed out in blocks of links with the per-link code inlined: a jit call that
 # receives the namedtuples increfs every array in them, which costs more than a link.
-BLOCK = 64
+LINK_BLOCK = 64
 
 
 @jit
 def _link_block(c, bodies, links):
-    """Forces of links c*BLOCK .. (c+1)*BLOCK-1; returns how many changed state this step."""
-    return link_range(c * BLOCK, min((c + 1) * BLOCK, links.bi.shape[0]), bodies, links)
+    """Forces of links c*LINK_BLOCK .. (c+1)*LINK_BLOCK-1; returns how many changed state this step."""
+    return link_range(c * LINK_BLOCK, min((c + 1) * LINK_BLOCK, links.bi.shape[0]), bodies, links)
 
 
 @jit
@@ -237,8 +229,8 @@ def link_range(lo, hi, bodies, links):
         w1, x1, y1, z1 = b_quat[b1, 0], b_quat[b1, 1], b_quat[b1, 2], b_quat[b1, 3]
         w2, x2, y2, z2 = b_quat[b2, 0], b_quat[b2, 1], b_quat[b2, 2], b_quat[b2, 3]
         # shear: u_s = -L (m - (m.n) n), m = mean of the directions the nodes carry
-        a0, a1, a2 = _rot(w1, x1, y1, z1, l_e_i[l, 0], l_e_i[l, 1], l_e_i[l, 2])
-        c0, c1, c2 = _rot(w2, x2, y2, z2, l_e_j[l, 0], l_e_j[l, 1], l_e_j[l, 2])
+        a0, a1, a2 = rotate4(w1, x1, y1, z1, l_e_i[l, 0], l_e_i[l, 1], l_e_i[l, 2])
+        c0, c1, c2 = rotate4(w2, x2, y2, z2, l_e_j[l, 0], l_e_j[l, 1], l_e_j[l, 2])
         m0 = 0.5 * (a0 + c0)
         m1 = 0.5 * (a1 + c1)
         m2 = 0.5 * (a2 + c2)
@@ -298,7 +290,7 @@ def link_range(lo, hi, bodies, links):
 @pjit
 def link_forces(bodies, links):
     """Per-link force and torques (per-link storage, no shared writes); returns state changes."""
-    nblocks = (links.bi.shape[0] + BLOCK - 1) // BLOCK
+    nblocks = (links.bi.shape[0] + LINK_BLOCK - 1) // LINK_BLOCK
     changed = 0
     for c in prange(nblocks):
         changed += _link_block(c, bodies, links)

@@ -12,6 +12,7 @@ import math
 import numpy as np
 
 from ._jit import auto, jit, prange
+from .state import PAIR_HISTORY
 
 
 @jit
@@ -127,33 +128,30 @@ def build_transpose(start, pair_j, tstart, tpair):
 
 
 @auto
-def carry_history(old, new):
-    """Copy each surviving pair's contact state (shear spring, and this step's force,
-    point and overlap, which diagnostics and the time step read) into the new list; rows
-    are sorted by j, so one merge pass per row finds them. Pairs new to the list were not
-    in contact (the old list held every possible contact) and start from zero."""
-    ns = new.start.shape[0] - 1
+def match_pairs(old_start, old_j, new_start, new_j, src):
+    """src[p] = the index in the old list of new pair p, or -1 if the old list did not hold
+    it; rows are sorted by j, so one merge pass per row finds them."""
+    ns = new_start.shape[0] - 1
     for i in prange(ns):
-        _carry_row(i, old, new)
+        q = old_start[i]
+        q_end = old_start[i + 1]
+        for p in range(new_start[i], new_start[i + 1]):
+            j = new_j[p]
+            while q < q_end and old_j[q] < j:
+                q += 1
+            src[p] = q if q < q_end and old_j[q] == j else -1
 
 
-@jit
-def _carry_row(i, old, new):
-    q = old.start[i]
-    q_end = old.start[i + 1]
-    for p in range(new.start[i], new.start[i + 1]):
-        j = new.j[p]
-        while q < q_end and old.j[q] < j:
-            q += 1
-        if q < q_end and old.j[q] == j:
-            for k in range(3):
-                new.fs[p, k] = old.fs[q, k]
-                new.force[p, k] = old.force[q, k]
-                new.point[p, k] = old.point[q, k]
-            new.overlap[p] = old.overlap[q]
-        else:
-            for k in range(3):
-                new.fs[p, k] = 0.0
-                new.force[p, k] = 0.0
-                new.point[p, k] = 0.0
-            new.overlap[p] = 0.0
+def carry_history(old, new):
+    """Copy each surviving pair's contact state (every field of dem.state.PAIR_HISTORY: the
+    shear spring, and this step's force, point and overlap, which diagnostics and the time
+    step read) into the new list. Pairs new to the list were not in contact (the old list
+    held every possible contact) and start from zero."""
+    n = int(new.start[-1])
+    src = np.empty(n, np.int64)
+    match_pairs(old.start, old.j, new.start, new.j, src)
+    hit = src >= 0
+    for name in PAIR_HISTORY:
+        rows = getattr(new, name)[:n]
+        rows[...] = 0.0
+        rows[hit] = getattr(old, name)[src[hit]]

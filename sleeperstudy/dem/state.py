@@ -95,6 +95,30 @@ N_PARAMS = 14
 # Material table columns
 M_E, M_NU, M_MU, M_RHO = 0, 1, 2, 3
 
+# ---------------------------------------------------------------------------------------
+# Contact laws and per-contact history (dem.contact.law)
+#
+# Scene.laws holds one law record per pair family; a record is N_LAW floats, packed only by
+# dem.contact.law.pack_law. An all-zero record is the linear law.
+FAMILY_PAIR = 0  # ballast-ballast (sphere pairs of the Verlet list)
+FAMILY_WALL = 1  # ballast-box (analytic walls)
+FAMILY_SLEEPER = 2  # ballast-sleeper (PFM surface)
+N_FAMILIES = 3
+L_MODEL = 0  # law id (dem.contact.law.LINEAR, SCALED, ...), stored as a float
+L_SCALE = 1  # [-] stiffness factor of the SCALED test law
+N_LAW = 8  # record length: room for the Hertz-Mindlin / CDM parameters (PHYSICS.md sec. 3a)
+
+# Per-contact history, named once: the carry (dem.neighbours.carry_history) and the edits
+# (scene.edit.remove_bodies, spatial_sort) copy rows over these lists. A law that keeps
+# another value per contact (the CDM's current radius) adds its array to the record and its
+# name here.
+# Pairs fields, indexed by pair; True where the value belongs to the row sphere i and so
+# changes sign when i and j swap
+PAIR_HISTORY = {"fs": True, "force": True, "point": False, "overlap": False}
+# Walls fields indexed by sphere first, (ns, nw, ...)
+WALL_HISTORY = ("hist", "sphere_force")
+# ---------------------------------------------------------------------------------------
+
 # advance() status codes
 OK = 0
 REBUILD = 1
@@ -133,6 +157,9 @@ class Scene:
     rebuilds: np.ndarray = field(default_factory=lambda: np.zeros(1, np.int64))
     # largest overlap / radius seen since the last reset (health report)
     peak_overlap: np.ndarray = field(default_factory=lambda: np.zeros(1))
+    # (N_FAMILIES, N_LAW) contact law of each pair family (dem.contact.law); zeros = linear.
+    # Not yet written to checkpoints: a resumed run gets the linear law (the only one in use).
+    laws: np.ndarray = field(default_factory=lambda: np.zeros((N_FAMILIES, N_LAW)))
 
     @property
     def time(self) -> float:

@@ -13,8 +13,8 @@ import math
 import numpy as np
 
 from ._jit import auto, jit, prange
-from .contact.law import linear_stiffness
-from .state import M_E, M_NU
+from .contact.law import stiffness
+from .state import FAMILY_PAIR, FAMILY_WALL, L_MODEL, M_E, M_NU, N_FAMILIES
 
 
 @jit
@@ -32,10 +32,16 @@ def _owner_row(start, p):
 
 
 @auto
-def body_stiffness(bodies, spheres, pairs, walls, mats, e_max, nu_max):
-    """(nb, 2) translational and rotational stiffness of each body from current contacts."""
+def body_stiffness(bodies, spheres, pairs, walls, mats, laws, e_max, nu_max):
+    """(nb, 2) translational and rotational stiffness of each body from current contacts,
+    kn of each from its pair family's law (``laws`` = Scene.laws, dem.contact.law) at the
+    contact's overlap; the floor takes the stiffest family."""
     nb = bodies.mass.shape[0]
     nw = walls.mode.shape[0]
+    law_p = laws[FAMILY_PAIR]
+    model_p = int(law_p[L_MODEL])
+    law_w = laws[FAMILY_WALL]
+    model_w = int(law_w[L_MODEL])
     K = np.zeros((nb, 2))
     for b in prange(nb):
         X0, X1, X2 = bodies.pos[b, 0], bodies.pos[b, 1], bodies.pos[b, 2]
@@ -52,7 +58,10 @@ def body_stiffness(bodies, spheres, pairs, walls, mats, e_max, nu_max):
             o1 = spheres.pos[s, 1] - X1
             o2 = spheres.pos[s, 2] - X2
             arm = math.sqrt(o0 * o0 + o1 * o1 + o2 * o2) + r
-            k1, _ = linear_stiffness(E_s, r, nu_s, e_max, r, nu_max)
+            k1 = 0.0
+            for fam in range(N_FAMILIES):
+                kf, _ = stiffness(int(laws[fam, L_MODEL]), laws[fam], E_s, r, nu_s, e_max, r, nu_max, 0.0)
+                k1 = max(k1, kf)
             kt_floor = max(kt_floor, k1)
             kr_floor = max(kr_floor, k1 * arm * arm)
             for side in range(2):
@@ -65,7 +74,10 @@ def body_stiffness(bodies, spheres, pairs, walls, mats, e_max, nu_max):
                     j = pairs.j[p]
                     other = j if side == 0 else _owner_row(pairs.start, p)
                     mo = spheres.mat[other]
-                    kn, _ = linear_stiffness(E_s, r, nu_s, mats[mo, M_E], spheres.radius[other], mats[mo, M_NU])
+                    kn, _ = stiffness(
+                        model_p, law_p, E_s, r, nu_s, mats[mo, M_E], spheres.radius[other], mats[mo, M_NU],
+                        pairs.overlap[p],
+                    )  # fmt: skip
                     a0 = pairs.point[p, 0] - X0
                     a1 = pairs.point[p, 1] - X1
                     a2 = pairs.point[p, 2] - X2
@@ -77,7 +89,12 @@ def body_stiffness(bodies, spheres, pairs, walls, mats, e_max, nu_max):
                 f2 = walls.sphere_force[s, w, 2]
                 if f0 != 0.0 or f1 != 0.0 or f2 != 0.0:
                     mw = walls.mat[w]
-                    kn, _ = linear_stiffness(E_s, r, nu_s, mats[mw, M_E], r, mats[mw, M_NU])
+                    d = (
+                        (spheres.pos[s, 0] - walls.pos[w, 0]) * walls.normal[w, 0]
+                        + (spheres.pos[s, 1] - walls.pos[w, 1]) * walls.normal[w, 1]
+                        + (spheres.pos[s, 2] - walls.pos[w, 2]) * walls.normal[w, 2]
+                    )
+                    kn, _ = stiffness(model_w, law_w, E_s, r, nu_s, mats[mw, M_E], r, mats[mw, M_NU], r - d)
                     kt += kn
                     kr += kn * arm * arm
         K[b, 0] = max(kt, kt_floor)

@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..dem.state import Bodies, Spheres, Walls, empty_pairs
-from .engine import Scene, refresh_dt
+from ..dem.neighbours import build_transpose
+from ..dem.state import M_E, M_MU, M_NU, PAIR_HISTORY, WALL_HISTORY, Bodies, Spheres, Walls, empty_pairs
+from .engine import Scene, rebuild, refresh_dt
 
 
 def remove_bodies(scene: Scene, remove: np.ndarray) -> int:
@@ -26,9 +27,7 @@ def remove_bodies(scene: Scene, remove: np.ndarray) -> int:
     bodies = Bodies(**{f: (first if f == "first_sphere" else getattr(b, f)[keep_b].copy()) for f in Bodies._fields})
     spheres = Spheres(**{f: getattr(s, f)[keep_s].copy() for f in Spheres._fields})
     spheres.body[:] = new_body[spheres.body]
-    walls = Walls(
-        **{f: (getattr(w, f)[keep_s].copy() if f in ("hist", "sphere_force") else getattr(w, f)) for f in Walls._fields}
-    )
+    walls = Walls(**{f: (getattr(w, f)[keep_s].copy() if f in WALL_HISTORY else getattr(w, f)) for f in Walls._fields})
     ns_old = s.radius.size
     npairs = int(p.start[-1])
     rows = np.repeat(np.arange(ns_old), np.diff(p.start))
@@ -43,14 +42,10 @@ def remove_bodies(scene: Scene, remove: np.ndarray) -> int:
     pairs = empty_pairs(ns, p.j.shape[0])
     pairs.start[:] = start
     pairs.j[:n] = new_s[cols[keep_p]]
-    for f in ("fs", "force", "point", "overlap"):
+    for f in PAIR_HISTORY:
         getattr(pairs, f)[:n] = getattr(p, f)[:npairs][keep_p]
-    from ..dem.neighbours import build_transpose
-
     build_transpose(pairs.start, pairs.j, pairs.tstart, pairs.tpair)
     scene.bodies, scene.spheres, scene.walls, scene.pairs = bodies, spheres, walls, pairs
-    from .engine import rebuild
-
     rebuild(scene)
     return int(remove.sum())
 
@@ -59,11 +54,11 @@ def set_material(scene: Scene, row: int, E=None, nu=None, mu=None) -> None:
     """Change a material row; contacts use it from the next step (kn, ks are computed from
     the current materials every step), and the time step is refreshed."""
     if E is not None:
-        scene.mats[row, 0] = E
+        scene.mats[row, M_E] = E
     if nu is not None:
-        scene.mats[row, 1] = nu
+        scene.mats[row, M_NU] = nu
     if mu is not None:
-        scene.mats[row, 2] = mu
+        scene.mats[row, M_MU] = mu
     refresh_dt(scene)
 
 
@@ -92,7 +87,7 @@ def spatial_sort(scene: Scene, cell: float | None = None) -> None:
     bodies = Bodies(**{f: (first if f == "first_sphere" else getattr(b, f)[order].copy()) for f in Bodies._fields})
     spheres = Spheres(**{f: getattr(s, f)[sphere_order].copy() for f in Spheres._fields})
     spheres.body[:] = new_of_old_b[spheres.body]
-    walls = Walls(**{f: (getattr(w, f)[sphere_order].copy() if f in ("hist", "sphere_force") else getattr(w, f))
+    walls = Walls(**{f: (getattr(w, f)[sphere_order].copy() if f in WALL_HISTORY else getattr(w, f))
                      for f in Walls._fields})  # fmt: skip
     ns = s.radius.size
     npairs = int(p.start[-1])
@@ -101,19 +96,16 @@ def spatial_sort(scene: Scene, cell: float | None = None) -> None:
     flip = rows > cols
     i = np.where(flip, cols, rows)
     j = np.where(flip, rows, cols)
-    sign = np.where(flip, -1.0, 1.0)[:, None]  # fs and force are stored for the row sphere
+    sign = np.where(flip, -1.0, 1.0)  # odd history (fs, force) is stored for the row sphere
     key = np.lexsort((j, i))
     pairs = empty_pairs(ns, p.j.shape[0])
     np.cumsum(np.bincount(i, minlength=ns), out=pairs.start[1:])
     pairs.j[:npairs] = j[key]
-    pairs.fs[:npairs] = (p.fs[:npairs] * sign)[key]
-    pairs.force[:npairs] = (p.force[:npairs] * sign)[key]
-    pairs.point[:npairs] = p.point[:npairs][key]
-    pairs.overlap[:npairs] = p.overlap[:npairs][key]
-    from ..dem.neighbours import build_transpose
-
+    for f, odd in PAIR_HISTORY.items():
+        old = getattr(p, f)[:npairs]
+        if odd:
+            old = old * sign.reshape((-1,) + (1,) * (old.ndim - 1))
+        getattr(pairs, f)[:npairs] = old[key]
     build_transpose(pairs.start, pairs.j, pairs.tstart, pairs.tpair)
     scene.bodies, scene.spheres, scene.walls, scene.pairs = bodies, spheres, walls, pairs
-    from .engine import rebuild
-
     rebuild(scene)

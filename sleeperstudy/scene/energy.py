@@ -37,7 +37,7 @@ def snapshot(scene: engine.Scene, model=None) -> dict:
     if model is not None:
         elastic += float(link_energy(scene.bodies, model.links))
         if model.contacts is not None:
-            elastic += float(sleeper_contact_energy(scene.spheres, scene.mats, model.contacts))
+            elastic += float(sleeper_contact_energy(scene.spheres, scene.mats, model.contacts, scene.laws))
     out = dict(kinetic=d.kinetic, potential=d.potential, elastic=elastic)
     out.update({name: float(scene.params[slot]) for name, slot in LEDGER.items()})
     return out
@@ -55,8 +55,8 @@ def snapshot_fresh(scene: engine.Scene) -> dict:
     c = dataclasses.replace(scene, bodies=dup(scene.bodies), spheres=dup(scene.spheres), walls=dup(scene.walls),
                             pairs=dup(scene.pairs), params=scene.params.copy())  # fmt: skip
     c.params[P_DT] = 0.0
-    pair_forces(c.bodies, c.spheres, c.pairs, c.mats, c.params)
-    sphere_forces(c.bodies, c.spheres, c.pairs, c.walls, c.mats, c.params)
+    pair_forces(c.bodies, c.spheres, c.pairs, c.mats, c.params, c.laws)
+    sphere_forces(c.bodies, c.spheres, c.pairs, c.walls, c.mats, c.params, c.laws)
     return snapshot(c)
 
 

@@ -9,9 +9,11 @@ import math
 import warnings
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from ..dem import diagnostics, neighbours, timestep
+from ..dem._jit import AUTO_MIN_ITEMS
 from ..dem.advance import advance_ballast
 from ..dem.integrate import place_spheres, update_omega
 from ..dem.state import (
@@ -100,6 +102,7 @@ def refresh_dt(scene: Scene) -> None:
         scene.pairs,
         scene.walls,
         mats,
+        scene.laws,
         float(mats[:, M_E].max()),
         float(mats[:, M_NU].max()),
     )
@@ -144,19 +147,19 @@ def _instability_message(scene: Scene, status: int, worst: float) -> str:
     return f"unstable run {where}: {what} {hint}; {advice}"
 
 
-PARALLEL_MIN_SPHERES = 4000
+# the stage kernels' parallel threshold is the one of every kernel called from Python
+# (dem._jit.AUTO_MIN_ITEMS); a name here so that tests and studies can lower it
+PARALLEL_MIN_SPHERES = AUTO_MIN_ITEMS
 
 
 def use_parallel(scene: Scene) -> bool:
     """Parallel stage kernels only where they pay: several threads and a large system."""
-    import numba
-
     return numba.get_num_threads() > 1 and scene.spheres.radius.size >= PARALLEL_MIN_SPHERES
 
 
 def _advance_ballast(scene: Scene, n: int, t_end: float):
     return advance_ballast(
-        scene.bodies, scene.spheres, scene.pairs, scene.walls, scene.mats, scene.params,
+        scene.bodies, scene.spheres, scene.pairs, scene.walls, scene.mats, scene.params, scene.laws,
         scene.clock, scene.step, n, t_end, use_parallel(scene),
     )  # fmt: skip
 
@@ -216,8 +219,8 @@ class Diagnostics:
 def diagnose(scene: Scene) -> Diagnostics:
     b = scene.bodies
     et, er = diagnostics.kinetic_energy(b)
-    ep, cp = diagnostics.pair_energy_and_count(scene.spheres, scene.pairs, scene.mats)
-    ew, cw = diagnostics.wall_energy_and_count(scene.spheres, scene.walls, scene.mats)
+    ep, cp = diagnostics.pair_energy_and_count(scene.spheres, scene.pairs, scene.mats, scene.laws)
+    ew, cw = diagnostics.wall_energy_and_count(scene.spheres, scene.walls, scene.mats, scene.laws)
     g = scene.params[[P_GX, P_GY, P_GZ]]
     pot = -float(b.mass @ (b.pos @ g)) if b.mass.size else 0.0
     vmax = float(np.sqrt((b.vel**2).sum(axis=1)).max()) if b.mass.size else 0.0

@@ -12,7 +12,7 @@ import numba
 import numpy as np
 import pytest
 
-from sleeperstudy.dem.contact.law import linear_stiffness
+from sleeperstudy.dem.contact.linear import linear_stiffness
 from sleeperstudy.dem.contact.sleeper import sleeper_contacts
 from sleeperstudy.scene.assemble import make_bodies, make_spheres, make_walls
 from sleeperstudy.scene.engine import make_params, new_scene

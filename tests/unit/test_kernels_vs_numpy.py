@@ -5,7 +5,7 @@ import pytest
 from scenes import spheres_scene
 
 from sleeperstudy.dem import neighbours
-from sleeperstudy.dem.contact.law import linear_stiffness
+from sleeperstudy.dem.contact.linear import linear_stiffness
 from sleeperstudy.dem.contact.pairs import pair_forces, pair_forces_serial
 from sleeperstudy.dem.contact.sphere_totals import sphere_forces, sphere_forces_serial
 from sleeperstudy.dem.integrate import integrate_bodies, integrate_bodies_serial
@@ -97,7 +97,7 @@ def numpy_pair_forces(scene):
 @pytest.mark.parametrize("kernel", [pair_forces, pair_forces_serial])
 def test_pair_forces_match_numpy_twin(kernel):
     scene, _ = random_cloud(70, seed=3)
-    kernel(scene.bodies, scene.spheres, scene.pairs, scene.mats, scene.params)
+    kernel(scene.bodies, scene.spheres, scene.pairs, scene.mats, scene.params, scene.laws)
     twin = numpy_pair_forces(scene)
     assert sum(np.any(v != 0) for v in twin.values()) > 10  # many real contacts
     for k, p in enumerate(sorted(listed_pairs(scene.pairs))):
@@ -108,8 +108,8 @@ def test_pair_forces_match_numpy_twin(kernel):
 def test_sphere_totals_and_wall_forces_match_numpy_twin(kernel):
     wall = dict(point=(0, 0, 0.02), normal=(0, 0, 1), u=(1, 0, 0), half=(1, 1), mat=2)
     scene, _ = random_cloud(70, seed=4, walls=[wall])
-    pair_forces(scene.bodies, scene.spheres, scene.pairs, scene.mats, scene.params)
-    kernel(scene.bodies, scene.spheres, scene.pairs, scene.walls, scene.mats, scene.params)
+    pair_forces(scene.bodies, scene.spheres, scene.pairs, scene.mats, scene.params, scene.laws)
+    kernel(scene.bodies, scene.spheres, scene.pairs, scene.walls, scene.mats, scene.params, scene.laws)
     sp, b = scene.spheres, scene.bodies
     F = np.zeros_like(sp.force)
     T = np.zeros_like(sp.torque)

@@ -1,131 +1,105 @@
-"""The linear contact law of PHYSICS.md sec. 3 (Yade FrictPhys + Cundall-Strack).
+"""The contact-law interface: every kernel that needs a contact law calls these four
+functions, never a law's internals (LAMMPS GRANULAR style: the traversal computes the
+geometry once, a law is chosen by an integer id, and its parameters come in a flat record).
 
-Shared vocabulary: ``overlap`` > 0 in contact, ``normal`` points from body i to body j,
-forces returned are those acting on i (j receives the opposite).
+| function          | role                                                             |
+|-------------------|------------------------------------------------------------------|
+| ``stiffness``       | (kn, ks) of a pair at an overlap: the time step, the sleeper kext |
+| ``respond``         | force, new shear history, slip and viscous work of one step      |
+| ``stored_energy``   | (normal, shear) spring energy of a contact: the energy ledger    |
+| ``released_energy`` | the spring energy dissipated when a contact opens                |
+
+Each takes ``(model, law, ...)``: ``model`` the law id (``LINEAR``, ``SCALED``), ``law`` the
+pair family's law record, a (N_LAW,) float64 row of ``Scene.laws`` (one row per pair family:
+``FAMILY_PAIR`` ballast-ballast, ``FAMILY_WALL`` ballast-box, ``FAMILY_SLEEPER``
+ballast-sleeper; slots named ``L_*`` in dem.state). :func:`pack_law` is the one place that
+fills a record; an all-zero record is the linear law, so scenes and checkpoints from before
+the law table read as linear. Laws: dem.contact.linear (PHYSICS.md sec. 3) and
+dem.contact.scaled (a test double, and the template for the next law).
 """
 
-import math
+import numpy as np
 
 from .._jit import jit
+from ..state import FAMILY_PAIR, FAMILY_SLEEPER, FAMILY_WALL, L_MODEL, L_SCALE, N_FAMILIES, N_LAW
+from . import linear, scaled
+from .linear import damping_ratio_from_restitution  # noqa: F401  (protocols set xi from e)
+
+LINEAR = 0  # PHYSICS.md sec. 3, dem.contact.linear
+SCALED = 1  # linear with both stiffnesses times law[L_SCALE], dem.contact.scaled (test double)
+MODELS = {"linear": LINEAR, "scaled": SCALED}
+FAMILIES = {"pair": FAMILY_PAIR, "wall": FAMILY_WALL, "sleeper": FAMILY_SLEEPER}
+
+
+def pack_law(model: int = LINEAR, scale: float = 1.0) -> np.ndarray:
+    """The (N_LAW,) law record of one pair family (the one place records are packed)."""
+    if model not in MODELS.values():
+        raise ValueError(f"contact law: unknown law id {model}; known {MODELS}")
+    rec = np.zeros(N_LAW)
+    rec[L_MODEL] = model
+    if model == SCALED:
+        if not scale > 0.0:
+            raise ValueError(f"contact law: the scaled law needs a stiffness factor > 0, got {scale}")
+        rec[L_SCALE] = scale
+    return rec
+
+
+def law_table(**families) -> np.ndarray:
+    """(N_FAMILIES, N_LAW) table for ``Scene.laws``: ``families`` maps "pair", "wall",
+    "sleeper" to a record from :func:`pack_law`; families not named get the linear law."""
+    table = np.zeros((N_FAMILIES, N_LAW))
+    for name, rec in families.items():
+        table[FAMILIES[name]] = rec
+    return table
+
+
+def model_of(laws: np.ndarray, family: int) -> int:
+    return int(laws[family, L_MODEL])
 
 
 @jit
-def linear_stiffness(E_i, R_i, nu_i, E_j, R_j, nu_j):
-    """Yade FrictPhys stiffnesses.
+def stiffness(model, law, E_i, R_i, nu_i, E_j, R_j, nu_j, overlap):
+    """(kn, ks) [N/m] of bodies i, j (E [Pa], R [m], nu [-]) at ``overlap`` [m]."""
+    if model == SCALED:
+        return scaled.stiffness(law, E_i, R_i, nu_i, E_j, R_j, nu_j, overlap)
+    return linear.stiffness(law, E_i, R_i, nu_i, E_j, R_j, nu_j, overlap)
 
-    kn = 2 (E_i R_i)(E_j R_j) / (E_i R_i + E_j R_j),
-    ks = 2 (E_i R_i nu_i)(E_j R_j nu_j) / (E_i R_i nu_i + E_j R_j nu_j)
-    (Ip2_FrictMat_FrictMat_FrictPhys; ``nu`` acts as the ks/kn ratio of each body).
+
+@jit
+def respond(model, law, E_i, R_i, nu_i, mu_i, E_j, R_j, nu_j, mu_j, m_eff, xi,
+            fs0, fs1, fs2, n0, n1, n2, dv0, dv1, dv2, spin_n, overlap, dt):  # fmt: skip
+    """One step of a contact in touch (overlap > 0).
+
+    Materials of i and j (E, R, nu, mu), the pair's effective mass m_eff [kg] and damping
+    ratio xi [-]; history fs (the stored shear force on i [N]); geometry: normal n (i -> j),
+    dv (velocity of i's contact point minus j's [m/s]), spin_n (mean spin about n [rad/s]),
+    overlap [m]; dt [s]. Returns (f0, f1, f2 force on i [N], f_n [N], new fs0, fs1, fs2,
+    slip work, viscous work [J], kn [N/m]).
     """
-    a = E_i * R_i
-    b = E_j * R_j
-    kn = 2.0 * a * b / (a + b)
-    c = a * nu_i
-    d = b * nu_j
-    ks = 2.0 * c * d / (c + d) if c + d > 0.0 else 0.0
-    return kn, ks
+    if model == SCALED:
+        return scaled.respond(law, E_i, R_i, nu_i, mu_i, E_j, R_j, nu_j, mu_j, m_eff, xi,
+                              fs0, fs1, fs2, n0, n1, n2, dv0, dv1, dv2, spin_n, overlap, dt)  # fmt: skip
+    return linear.respond(law, E_i, R_i, nu_i, mu_i, E_j, R_j, nu_j, mu_j, m_eff, xi,
+                          fs0, fs1, fs2, n0, n1, n2, dv0, dv1, dv2, spin_n, overlap, dt)  # fmt: skip
 
 
 @jit
-def viscous_coefficient(xi, kn, m_eff):
-    """Normal dashpot c_n = 2 xi sqrt(m_eff kn) (critical-damping ratio xi)."""
-    return 2.0 * xi * math.sqrt(m_eff * kn)
+def stored_energy(model, law, kn, ks, overlap, f_n, fs2):
+    """(normal, shear) spring energy [J] of a contact with stiffnesses (kn, ks) from
+    :func:`stiffness`, at ``overlap`` > 0 (or, for a caller that keeps only forces, overlap
+    = 0 and the normal force f_n [N]), with stored shear force |f_s|^2 = fs2 [N^2]."""
+    if model == SCALED:
+        return scaled.stored_energy(law, kn, ks, overlap, f_n, fs2)
+    return linear.stored_energy(law, kn, ks, overlap, f_n, fs2)
 
 
 @jit
-def damping_ratio_from_restitution(e):
-    """xi = -ln e / sqrt(pi^2 + ln^2 e) for a linear spring-dashpot (e = 1 gives 0)."""
-    if e >= 1.0:
+def released_energy(model, law, E_i, R_i, nu_i, E_j, R_j, nu_j, fs2):
+    """Spring energy [J] dissipated when a contact of bodies i, j opens with stored shear
+    force |f_s|^2 = fs2 [N^2] (the history is dropped by the caller)."""
+    if fs2 <= 0.0:
         return 0.0
-    le = math.log(max(e, 1e-12))
-    return -le / math.sqrt(math.pi * math.pi + le * le)
-
-
-@jit
-def shear_and_normal(fs0, fs1, fs2, n0, n1, n2, dv0, dv1, dv2, spin_n, overlap, kn, ks, cn, mu, dt):
-    """Advance the Cundall-Strack shear spring (fs0, fs1, fs2) and return the force on i.
-
-    fs      : shear force on i, stored between steps [N]; rotated with the contact frame
-    n       : contact normal, i -> j
-    dv      : velocity of i's contact point minus j's [m/s]
-    spin_n  : mean spin of the two bodies about n [rad/s] (twists the frame)
-    Steps (Law2_ScGeom_FrictPhys_CundallStrack):
-      1. rotate: drop fs's normal part, keep its length (frame tilt), turn it by spin_n dt
-         about n (frame twist);
-      2. fs <- fs - ks dus, dus = dv_t dt;
-      3. f_n = kn overlap + cn v_approach, Coulomb cap |fs| <= mu max(f_n, 0).
-    Scalars in and out (no array views in hot loops). Returns
-    (f0, f1, f2, f_n, new fs0, fs1, fs2, slip work, viscous work): the energy this step
-    dissipates by sliding, -(fs_old + fs_new)/2 . du - (|fs_new|^2 - |fs_old|^2) / 2 ks (the
-    work of the step's mean shear force less the spring's energy change; zero while sticking;
-    Yade's cap (|fs_trial| - cap) / ks misses the energy released when the cap falls), and
-    by the dashpot, cn v_n^2 dt, both >= 0 [J].
-    """
-    # 1. frame rotation
-    old = math.sqrt(fs0 * fs0 + fs1 * fs1 + fs2 * fs2)
-    if old > 0.0:
-        p = fs0 * n0 + fs1 * n1 + fs2 * n2
-        fs0 -= p * n0
-        fs1 -= p * n1
-        fs2 -= p * n2
-        new = math.sqrt(fs0 * fs0 + fs1 * fs1 + fs2 * fs2)
-        if new > 0.0:
-            s = old / new
-            fs0 *= s
-            fs1 *= s
-            fs2 *= s
-        a = spin_n * dt
-        if a != 0.0:
-            # rotation by a' = 2 atan(a/2) ~ a (1 - a^2/12) in rational form: exactly
-            # orthogonal, no trigonometric calls (a ~ 1e-5 rad per step)
-            hh = 0.25 * a * a
-            c = (1.0 - hh) / (1.0 + hh)
-            sn = a / (1.0 + hh)
-            # fs is perpendicular to n: R fs = fs cos a + (n x fs) sin a
-            x0 = n1 * fs2 - n2 * fs1
-            x1 = n2 * fs0 - n0 * fs2
-            x2 = n0 * fs1 - n1 * fs0
-            fs0 = fs0 * c + x0 * sn
-            fs1 = fs1 * c + x1 * sn
-            fs2 = fs2 * c + x2 * sn
-    # 2. increment from the tangential relative velocity
-    v_rel_n = dv0 * n0 + dv1 * n1 + dv2 * n2
-    o0, o1, o2 = fs0, fs1, fs2
-    t0 = dv0 - v_rel_n * n0
-    t1 = dv1 - v_rel_n * n1
-    t2 = dv2 - v_rel_n * n2
-    fs0 -= ks * t0 * dt
-    fs1 -= ks * t1 * dt
-    fs2 -= ks * t2 * dt
-    du0, du1, du2 = t0 * dt, t1 * dt, t2 * dt
-    # 3. normal force and Coulomb cap; v_rel_n > 0 means approach
-    f_n = kn * overlap + cn * v_rel_n
-    cap = mu * max(f_n, 0.0)
-    mag = math.sqrt(fs0 * fs0 + fs1 * fs1 + fs2 * fs2)
-    slip = 0.0
-    if mag > cap:
-        s = cap / mag if mag > 0.0 else 0.0
-        fs0 *= s
-        fs1 *= s
-        fs2 *= s
-        if ks > 0.0:
-            # work put in over du by the mean of the old and new force (the leapfrog's
-            # effective force over a step) less the change of the stored spring energy
-            slip = (
-                -0.5 * ((o0 + fs0) * du0 + (o1 + fs1) * du1 + (o2 + fs2) * du2)
-                - 0.5 * (fs0 * fs0 + fs1 * fs1 + fs2 * fs2 - o0 * o0 - o1 * o1 - o2 * o2) / ks
-            )
-    visc = cn * v_rel_n * v_rel_n * dt
-    return fs0 - f_n * n0, fs1 - f_n * n1, fs2 - f_n * n2, f_n, fs0, fs1, fs2, slip, visc
-
-
-@jit
-def contact_force(fs, n0, n1, n2, dv0, dv1, dv2, spin_n, overlap, kn, ks, cn, mu, dt):
-    """:func:`shear_and_normal` on a (3,) shear-force array updated in place.
-
-    Returns (f0, f1, f2, f_n, slip work, viscous work).
-    """
-    f0, f1, f2, f_n, fs[0], fs[1], fs[2], slip, visc = shear_and_normal(
-        fs[0], fs[1], fs[2], n0, n1, n2, dv0, dv1, dv2, spin_n, overlap, kn, ks, cn, mu, dt
-    )
-    return f0, f1, f2, f_n, slip, visc
+    _, ks = stiffness(model, law, E_i, R_i, nu_i, E_j, R_j, nu_j, 0.0)
+    if model == SCALED:
+        return scaled.released_energy(law, ks, fs2)
+    return linear.released_energy(law, ks, fs2)

@@ -9,17 +9,15 @@ import math
 
 import numpy as np
 
-from .._jit import dual, jit, prange
-from ..state import M_E, M_MU, M_NU, P_DT, P_E_SLIP, P_E_VISC, P_XI
-from .law import linear_stiffness, shear_and_normal, viscous_coefficient
-
-BLOCK = 256
+from .._jit import BLOCK, dual, jit, prange
+from ..state import FAMILY_PAIR, L_MODEL, M_E, M_MU, M_NU, P_DT, P_E_SLIP, P_E_VISC, P_XI
+from .law import released_energy, respond
 
 
 @jit
-def _pair_block(lo, hi, bodies, spheres, pairs, mats, dt, xi):
-    """Rows lo .. hi-1 of the Verlet list; returns (largest overlap ratio, slip work,
-    viscous work) [-, J, J]."""
+def _pair_block(lo, hi, bodies, spheres, pairs, mats, dt, xi, model, law):
+    """Rows lo .. hi-1 of the Verlet list with contact law ``model`` and its record ``law``
+    (dem.contact.law); returns (largest overlap ratio, slip work, viscous work) [-, J, J]."""
     pos = spheres.pos
     radius = spheres.radius
     sbody = spheres.body
@@ -60,11 +58,8 @@ def _pair_block(lo, hi, bodies, spheres, pairs, mats, dt, xi):
                 if povl[p] != 0.0 or fs[p, 0] != 0.0 or fs[p, 1] != 0.0 or fs[p, 2] != 0.0:
                     # the opening contact's shear spring is dropped: its energy is dissipated
                     fs2 = fs[p, 0] * fs[p, 0] + fs[p, 1] * fs[p, 1] + fs[p, 2] * fs[p, 2]
-                    if fs2 > 0.0:
-                        mj = smat[j]
-                        _, ks = linear_stiffness(E_i, r_i, nu_i, mats[mj, M_E], r_j, mats[mj, M_NU])
-                        if ks > 0.0:
-                            slip += 0.5 * fs2 / ks
+                    mj = smat[j]
+                    slip += released_energy(model, law, E_i, r_i, nu_i, mats[mj, M_E], r_j, mats[mj, M_NU], fs2)
                     povl[p] = 0.0
                     for k in range(3):
                         force[p, k] = 0.0
@@ -79,13 +74,9 @@ def _pair_block(lo, hi, bodies, spheres, pairs, mats, dt, xi):
             c2 = xi2 + lever * n2
             bj = sbody[j]
             mj = smat[j]
-            kn, ks = linear_stiffness(E_i, r_i, nu_i, mats[mj, M_E], r_j, mats[mj, M_NU])
-            mu = min(mu_i, mats[mj, M_MU])
-            cn = 0.0
-            if xi > 0.0:
-                ma = bmass[bi]
-                mb = bmass[bj]
-                cn = viscous_coefficient(xi, kn, ma * mb / (ma + mb))
+            ma = bmass[bi]
+            mb = bmass[bj]
+            m_eff = ma * mb / (ma + mb)
             # contact-point velocities from the rigid-body motion of each owner
             a0 = c0 - X0
             a1 = c1 - X1
@@ -98,9 +89,10 @@ def _pair_block(lo, hi, bodies, spheres, pairs, mats, dt, xi):
             dv1 = (vi1 + wi2 * a0 - wi0 * a2) - (bvel[bj, 1] + wj2 * b0 - wj0 * b2)
             dv2 = (vi2 + wi0 * a1 - wi1 * a0) - (bvel[bj, 2] + wj0 * b1 - wj1 * b0)
             spin_n = 0.5 * ((wi0 + wj0) * n0 + (wi1 + wj1) * n1 + (wi2 + wj2) * n2)
-            f0, f1, f2, f_n, s0, s1, s2, w_slip, w_visc = shear_and_normal(
-                fs[p, 0], fs[p, 1], fs[p, 2], n0, n1, n2, dv0, dv1, dv2, spin_n, overlap, kn, ks, cn, mu, dt
-            )
+            f0, f1, f2, f_n, s0, s1, s2, w_slip, w_visc, _ = respond(
+                model, law, E_i, r_i, nu_i, mu_i, mats[mj, M_E], r_j, mats[mj, M_NU], mats[mj, M_MU], m_eff, xi,
+                fs[p, 0], fs[p, 1], fs[p, 2], n0, n1, n2, dv0, dv1, dv2, spin_n, overlap, dt,
+            )  # fmt: skip
             slip += w_slip
             visc += w_visc
             fs[p, 0] = s0
@@ -119,24 +111,28 @@ def _pair_block(lo, hi, bodies, spheres, pairs, mats, dt, xi):
     return worst, slip, visc
 
 
-def _pair_forces(bodies, spheres, pairs, mats, params):
+def _pair_forces(bodies, spheres, pairs, mats, params, laws):
     """Contact force, point and overlap of every listed pair; updates shear history.
 
     Geometry (ScGeom): normal n = (x_j - x_i)/|x_j - x_i|, overlap = R_i + R_j - d,
     contact point x_i + (R_i - overlap/2) n. Pairs out of contact get zero force and
-    lose their history. Adds the dissipated energy to the ledger (params[P_E_SLIP],
-    params[P_E_VISC], summed in block order: independent of the thread count). Returns the
-    largest overlap / min(R_i, R_j).
+    lose their history. The law is row FAMILY_PAIR of ``laws`` (Scene.laws). Adds the
+    dissipated energy to the ledger (params[P_E_SLIP], params[P_E_VISC], summed in block
+    order: independent of the thread count). Returns the largest overlap / min(R_i, R_j).
     """
     dt = params[P_DT]
     xi = params[P_XI]
+    law = laws[FAMILY_PAIR]
+    model = int(law[L_MODEL])
     ns = spheres.radius.shape[0]
     nblocks = (ns + BLOCK - 1) // BLOCK
     worst = 0.0
     work = np.zeros((nblocks, 2))
     for c in prange(nblocks):
         lo = c * BLOCK
-        w, work[c, 0], work[c, 1] = _pair_block(lo, min(ns, lo + BLOCK), bodies, spheres, pairs, mats, dt, xi)
+        w, work[c, 0], work[c, 1] = _pair_block(
+            lo, min(ns, lo + BLOCK), bodies, spheres, pairs, mats, dt, xi, model, law
+        )
         worst = max(worst, w)
     for c in range(nblocks):
         params[P_E_SLIP] += work[c, 0]

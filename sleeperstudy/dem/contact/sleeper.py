@@ -17,39 +17,38 @@ its distance to the skeleton. Per sphere and step:
    deeper wins): a sphere over a gently concave fold projects into two faces but touches one
    surface, so it gets one force, continuous across the fold. Minima with more different
    normals (a sphere in a sharp concave corner) are separate contacts, up to MAXC;
-4. the linear law (dem.contact_law) gives the force; the shear spring is stored per
-   (sphere, slot), not per element, and a new contact takes over the slot whose last normal is
-   closest to its own, so the history moves with the sphere across faces, edges and nodes;
+4. the contact law (dem.contact.law, family FAMILY_SLEEPER) gives the force; the shear
+   spring is stored per (sphere, slot), not per element, and a new contact takes over the
+   slot whose last normal is closest to its own, so the history moves with the sphere
+   across faces, edges and nodes;
 5. the reaction is shared by the nodes of the current feature: barycentric weights on a face,
    (1 - t, t) on an edge, 1 on a node; the moment of the force about the skeleton point
    (lever from the skeleton point to the contact point) is shared as node torques with the
    same weights, so the node forces sum to the reaction and the moments balance.
+
+Steps 1-3 are pure geometry (dem.contact.sleeper_features); 4 and 5 are ``_match_slots``
+and ``_contact_forces`` here.
 
 Contact stiffness radii (option ``contact_radius``): ``virtual_sphere`` (R_s and the node
 radius, the thesis) or ``wall_like`` (R_s for both). Ties are broken by feature key, node sums
 run in candidate (sphere index) order: results do not depend on facet order or thread count.
 """
 
-import math
 from collections import namedtuple
 
 import numpy as np
 
 from .._jit import jit, pjit, prange
-from ..state import M_E, M_MU, M_NU, P_DT, P_E_SLIP, P_E_VISC, P_XI
-from ..triangle import closest_on_triangle
-from .law import contact_force, linear_stiffness, viscous_coefficient
+from ..state import FAMILY_SLEEPER, L_MODEL, M_E, M_MU, M_NU, N_FAMILIES, N_LAW, P_DT, P_E_SLIP, P_E_VISC, P_XI
+from .law import released_energy, respond
+from .sleeper_features import F_EDGE, F_FACE, F_NODE, MAXC, MAXF, closest_features, local_minima, merge_minima
 
-MAXC = 4  # contacts per (sphere, sleeper)
-MAXF = 24  # overlapping facets examined per sphere (overflow is flagged)
+__all__ = ["F_EDGE", "F_FACE", "F_NODE", "MAXC", "MAXF"]  # the feature keys and capacities live in sleeper_features
 
 # external parameter record columns
 X_E, X_NU, X_MU, X_MODE, X_RADIUS, X_COS_MERGE = 0, 1, 2, 3, 4, 5
 VIRTUAL_SPHERE = 0
 WALL_LIKE = 1
-
-# feature keys: type + 4 * id
-F_FACE, F_EDGE, F_NODE = 0, 1, 2
 
 SleeperContacts = namedtuple(
     "SleeperContacts",
@@ -95,30 +94,141 @@ SleeperContacts = namedtuple(
 
 
 @jit
-def _inward_normal(pos, node_body, facets, f):
-    """Minus the unit normal of facet f (counter-clockwise seen from outside)."""
-    a = node_body[facets[f, 0]]
-    b = node_body[facets[f, 1]]
-    c = node_body[facets[f, 2]]
-    u0, u1, u2 = pos[b, 0] - pos[a, 0], pos[b, 1] - pos[a, 1], pos[b, 2] - pos[a, 2]
-    v0, v1, v2 = pos[c, 0] - pos[a, 0], pos[c, 1] - pos[a, 1], pos[c, 2] - pos[a, 2]
-    n0 = u1 * v2 - u2 * v1
-    n1 = u2 * v0 - u0 * v2
-    n2 = u0 * v1 - u1 * v0
-    s = math.sqrt(n0 * n0 + n1 * n1 + n2 * n2)
-    return -n0 / s, -n1 / s, -n2 / s
+def _match_slots(sc, ci, s, nsel, taken, slot_of, E_s, r, nu_s, E_x, r_x, nu_x, cos_merge, model, law, slip):
+    """Step 4: give each selected contact of candidate ci (sphere s) the free old slot with
+    the closest normal (slot_of[k]), drop the springs of slots whose contact ended (their
+    energy is added to ``slip`` [J], which is returned), then give new contacts free slots."""
+    taken[:] = 0
+    slot_of[:] = -1
+    for k in range(nsel):
+        best = -1
+        best_c = cos_merge
+        for q in range(MAXC):
+            if sc.hactive[s, q] == 0 or taken[q]:
+                continue
+            c = (
+                sc.c_normal[ci, k, 0] * sc.hnormal[s, q, 0]
+                + sc.c_normal[ci, k, 1] * sc.hnormal[s, q, 1]
+                + sc.c_normal[ci, k, 2] * sc.hnormal[s, q, 2]
+            )
+            if c > best_c:
+                best_c = c
+                best = q
+        if best >= 0:
+            taken[best] = 1
+            slot_of[k] = best
+    for q in range(MAXC):
+        if not taken[q]:
+            # a slot whose contact ended drops its shear spring: the energy is dissipated
+            h2 = sc.hist[s, q, 0] ** 2 + sc.hist[s, q, 1] ** 2 + sc.hist[s, q, 2] ** 2
+            if h2 > 0.0:
+                slip += released_energy(model, law, E_s, r, nu_s, E_x, r_x, nu_x, h2)
+            sc.hactive[s, q] = 0
+            sc.hist[s, q, 0] = 0.0
+            sc.hist[s, q, 1] = 0.0
+            sc.hist[s, q, 2] = 0.0
+    for k in range(nsel):
+        if slot_of[k] < 0:
+            for q in range(MAXC):
+                if not taken[q]:
+                    taken[q] = 1
+                    slot_of[k] = q
+                    break
+    return slip
 
 
 @jit
-def _has(table, f, v):
-    """v is one of table[f, 0:3] (a facet's links or nodes)."""
-    return table[f, 0] == v or table[f, 1] == v or table[f, 2] == v
+def _contact_forces(bodies, spheres, sc, ci, s, nsel, sel, slot_of, x0, x1, x2, r, R, E_s, nu_s, mu_s, E_x, r_x, nu_x,
+                    mu_x, dt, xi, model, law, worst, slip, visc):  # fmt: skip
+    """Step 5: the law's force for each selected contact of candidate ci (sphere s) in its
+    slot, added to the sphere; the reaction, its moment about the skeleton point, the nodes
+    and weights that share them, the point, overlap and kn go to the c_* rows. Returns the
+    running (largest overlap / r, slip work, viscous work)."""
+    pos = bodies.pos
+    b = spheres.body[s]
+    X0, X1, X2 = pos[b, 0], pos[b, 1], pos[b, 2]
+    m_eff = bodies.mass[b]
+    for k in range(nsel):
+        a = sel[k]
+        q = slot_of[k]
+        n0, n1, n2 = sc.c_normal[ci, k, 0], sc.c_normal[ci, k, 1], sc.c_normal[ci, k, 2]
+        overlap = R + r - sc.s_d[ci, a]
+        lever = r - 0.5 * overlap
+        c0 = x0 + lever * n0
+        c1 = x1 + lever * n1
+        c2 = x2 + lever * n2
+        sp0, sp1, sp2 = sc.s_p[ci, a, 0], sc.s_p[ci, a, 1], sc.s_p[ci, a, 2]
+        # velocity of the sleeper at c: interpolated node motion + mean spin about the lever
+        v0 = 0.0
+        v1 = 0.0
+        v2 = 0.0
+        w0 = 0.0
+        w1 = 0.0
+        w2 = 0.0
+        for e in range(3):
+            nd = sc.s_nodes[ci, a, e]
+            sc.c_nodes[ci, k, e] = nd
+            wt = sc.s_w[ci, a, e]
+            sc.c_w[ci, k, e] = wt
+            if nd >= 0:
+                bn = sc.node_body[nd]
+                v0 += wt * bodies.vel[bn, 0]
+                v1 += wt * bodies.vel[bn, 1]
+                v2 += wt * bodies.vel[bn, 2]
+                w0 += wt * bodies.omega[bn, 0]
+                w1 += wt * bodies.omega[bn, 1]
+                w2 += wt * bodies.omega[bn, 2]
+        l0, l1, l2 = c0 - sp0, c1 - sp1, c2 - sp2
+        v0 += w1 * l2 - w2 * l1
+        v1 += w2 * l0 - w0 * l2
+        v2 += w0 * l1 - w1 * l0
+        a0, a1, a2 = c0 - X0, c1 - X1, c2 - X2
+        ws0, ws1, ws2 = bodies.omega[b, 0], bodies.omega[b, 1], bodies.omega[b, 2]
+        dv0 = bodies.vel[b, 0] + ws1 * a2 - ws2 * a1 - v0
+        dv1 = bodies.vel[b, 1] + ws2 * a0 - ws0 * a2 - v1
+        dv2 = bodies.vel[b, 2] + ws0 * a1 - ws1 * a0 - v2
+        spin_n = 0.5 * ((ws0 + w0) * n0 + (ws1 + w1) * n1 + (ws2 + w2) * n2)
+        g0, g1, g2, f_n, h0, h1, h2, w_slip, w_visc, kn = respond(
+            model, law, E_s, r, nu_s, mu_s, E_x, r_x, nu_x, mu_x, m_eff, xi,
+            sc.hist[s, q, 0], sc.hist[s, q, 1], sc.hist[s, q, 2], n0, n1, n2, dv0, dv1, dv2, spin_n, overlap, dt,
+        )  # fmt: skip
+        sc.hist[s, q, 0] = h0
+        sc.hist[s, q, 1] = h1
+        sc.hist[s, q, 2] = h2
+        slip += w_slip
+        visc += w_visc
+        sc.hactive[s, q] = 1
+        sc.hnormal[s, q, 0] = n0
+        sc.hnormal[s, q, 1] = n1
+        sc.hnormal[s, q, 2] = n2
+        spheres.force[s, 0] += g0
+        spheres.force[s, 1] += g1
+        spheres.force[s, 2] += g2
+        spheres.torque[s, 0] += a1 * g2 - a2 * g1
+        spheres.torque[s, 1] += a2 * g0 - a0 * g2
+        spheres.torque[s, 2] += a0 * g1 - a1 * g0
+        sc.c_force[ci, k, 0] = -g0
+        sc.c_force[ci, k, 1] = -g1
+        sc.c_force[ci, k, 2] = -g2
+        sc.c_torque[ci, k, 0] = -(l1 * g2 - l2 * g1)
+        sc.c_torque[ci, k, 1] = -(l2 * g0 - l0 * g2)
+        sc.c_torque[ci, k, 2] = -(l0 * g1 - l1 * g0)
+        sc.c_point[ci, k, 0] = c0
+        sc.c_point[ci, k, 1] = c1
+        sc.c_point[ci, k, 2] = c2
+        sc.c_overlap[ci, k] = overlap
+        sc.c_kn[ci, k] = kn
+        sc.c_key[ci, k] = sc.s_key[ci, a]
+        ratio = overlap / r
+        if ratio > worst:
+            worst = ratio
+    return worst, slip, visc
 
 
 @jit
-def _candidate_block(blk, bodies, spheres, mats, sc, dt, xi, block):
-    """Contacts of candidates blk*block .. ; returns (their largest overlap / r, slip work,
-    viscous work) [-, J, J]."""
+def _candidate_block(blk, bodies, spheres, mats, sc, dt, xi, block, model, law):
+    """Contacts of candidates blk*block .. with law ``model``, ``law`` (dem.contact.law);
+    returns (their largest overlap / r, slip work, viscous work) [-, J, J]."""
     worst = 0.0
     slip = 0.0
     visc = 0.0
@@ -138,266 +248,19 @@ def _candidate_block(blk, bodies, spheres, mats, sc, dt, xi, block):
         r = spheres.radius[s]
         x0, x1, x2 = spheres.pos[s, 0], spheres.pos[s, 1], spheres.pos[s, 2]
         reach = R + r
-        # steps 1-2: closest feature of each candidate facet, then the local minima
-        m = 0
-        for q in range(sc.cand_start[ci], sc.cand_start[ci + 1]):
-            f = sc.cand_facet[q]
-            na = sc.facets[f, 0]
-            nb = sc.facets[f, 1]
-            nc = sc.facets[f, 2]
-            ba = sc.node_body[na]
-            bb = sc.node_body[nb]
-            bc = sc.node_body[nc]
-            region, wa, wb, wc = closest_on_triangle(
-                x0,
-                x1,
-                x2,
-                pos[ba, 0],
-                pos[ba, 1],
-                pos[ba, 2],
-                pos[bb, 0],
-                pos[bb, 1],
-                pos[bb, 2],
-                pos[bc, 0],
-                pos[bc, 1],
-                pos[bc, 2],
-            )
-            p0 = wa * pos[ba, 0] + wb * pos[bb, 0] + wc * pos[bc, 0]
-            p1 = wa * pos[ba, 1] + wb * pos[bb, 1] + wc * pos[bc, 1]
-            p2 = wa * pos[ba, 2] + wb * pos[bb, 2] + wc * pos[bc, 2]
-            e0, e1, e2 = p0 - x0, p1 - x1, p2 - x2
-            d = math.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
-            if d >= reach:
-                continue
-            if m >= MAXF:
-                sc.overflow[0] += 1
-                break
-            id0, id1, id2 = na, nb, nc
-            if region == 0:
-                key = F_FACE + 4 * f
-            elif region <= 3:
-                e = region - 1
-                lk = sc.facet_links[f, e]
-                key = F_EDGE + 4 * lk
-                # the edge's own parametrisation: weights independent of the facet that found it
-                i = sc.links[lk, 0]
-                j = sc.links[lk, 1]
-                bi = sc.node_body[i]
-                bj = sc.node_body[j]
-                g0 = pos[bj, 0] - pos[bi, 0]
-                g1 = pos[bj, 1] - pos[bi, 1]
-                g2 = pos[bj, 2] - pos[bi, 2]
-                t = ((x0 - pos[bi, 0]) * g0 + (x1 - pos[bi, 1]) * g1 + (x2 - pos[bi, 2]) * g2) / (
-                    g0 * g0 + g1 * g1 + g2 * g2
-                )
-                t = min(max(t, 0.0), 1.0)
-                id0, id1, id2 = i, j, -1
-                wa, wb, wc = 1.0 - t, t, 0.0
-                p0 = pos[bi, 0] + t * g0
-                p1 = pos[bi, 1] + t * g1
-                p2 = pos[bi, 2] + t * g2
-                e0, e1, e2 = p0 - x0, p1 - x1, p2 - x2
-                d = math.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
-            else:
-                k = sc.facets[f, region - 4]
-                key = F_NODE + 4 * k
-                bk = sc.node_body[k]
-                id0, id1, id2 = k, -1, -1
-                wa, wb, wc = 1.0, 0.0, 0.0
-                p0, p1, p2 = pos[bk, 0], pos[bk, 1], pos[bk, 2]
-            sc.s_key[ci, m] = key
-            sc.s_facet[ci, m] = f
-            sc.s_d[ci, m] = d
-            sc.s_p[ci, m, 0] = p0
-            sc.s_p[ci, m, 1] = p1
-            sc.s_p[ci, m, 2] = p2
-            sc.s_w[ci, m, 0] = wa
-            sc.s_w[ci, m, 1] = wb
-            sc.s_w[ci, m, 2] = wc
-            sc.s_nodes[ci, m, 0] = id0
-            sc.s_nodes[ci, m, 1] = id1
-            sc.s_nodes[ci, m, 2] = id2
-            m += 1
-        # local minima, one entry per feature (the first with its key)
-        for a in range(m):
-            key = sc.s_key[ci, a]
-            keep = 1
-            for b in range(a):
-                if sc.s_key[ci, b] == key:
-                    keep = 0
-                    break
-            if keep and key % 4 != F_FACE:
-                fid = key // 4
-                for b in range(m):
-                    g = sc.s_facet[ci, b]
-                    if sc.s_key[ci, b] == key:
-                        continue
-                    if key % 4 == F_EDGE:
-                        inside = _has(sc.facet_links, g, fid)
-                    else:
-                        inside = _has(sc.facets, g, fid)
-                    if inside:
-                        keep = 0
-                        break
-            sc.s_keep[ci, a] = keep
-        # step 3: deepest first (ties by key), merge near-parallel normals
-        for k in range(MAXC):
-            sc.c_overlap[ci, k] = 0.0
-            sc.c_nodes[ci, k, 0] = -1
-        nsel = 0
-        while nsel < MAXC:
-            best = -1
-            for a in range(m):
-                if sc.s_keep[ci, a] != 1:
-                    continue
-                if (
-                    best < 0
-                    or sc.s_d[ci, a] < sc.s_d[ci, best]
-                    or (sc.s_d[ci, a] == sc.s_d[ci, best] and sc.s_key[ci, a] < sc.s_key[ci, best])
-                ):
-                    best = a
-            if best < 0:
-                break
-            sc.s_keep[ci, best] = 2
-            d = sc.s_d[ci, best]
-            if d > 1e-12 * R:
-                n0 = (sc.s_p[ci, best, 0] - x0) / d
-                n1 = (sc.s_p[ci, best, 1] - x1) / d
-                n2 = (sc.s_p[ci, best, 2] - x2) / d
-            else:
-                # centre on the skeleton: push out along the facet's outward normal
-                n0, n1, n2 = _inward_normal(pos, sc.node_body, sc.facets, sc.s_facet[ci, best])
-            merged = False
-            for k in range(nsel):
-                if n0 * sc.c_normal[ci, k, 0] + n1 * sc.c_normal[ci, k, 1] + n2 * sc.c_normal[ci, k, 2] > cos_merge:
-                    merged = True
-                    break
-            if merged:
-                continue
-            sel[nsel] = best
-            sc.c_normal[ci, nsel, 0] = n0
-            sc.c_normal[ci, nsel, 1] = n1
-            sc.c_normal[ci, nsel, 2] = n2
-            nsel += 1
-        # step 4: slots. Match each new contact to the free old slot with the closest normal.
-        taken[:] = 0
-        slot_of[:] = -1
-        for k in range(nsel):
-            best = -1
-            best_c = cos_merge
-            for q in range(MAXC):
-                if sc.hactive[s, q] == 0 or taken[q]:
-                    continue
-                c = (
-                    sc.c_normal[ci, k, 0] * sc.hnormal[s, q, 0]
-                    + sc.c_normal[ci, k, 1] * sc.hnormal[s, q, 1]
-                    + sc.c_normal[ci, k, 2] * sc.hnormal[s, q, 2]
-                )
-                if c > best_c:
-                    best_c = c
-                    best = q
-            if best >= 0:
-                taken[best] = 1
-                slot_of[k] = best
-        for q in range(MAXC):
-            if not taken[q]:
-                # a slot whose contact ended drops its shear spring: the energy is dissipated
-                h2 = sc.hist[s, q, 0] ** 2 + sc.hist[s, q, 1] ** 2 + sc.hist[s, q, 2] ** 2
-                if h2 > 0.0:
-                    mq = spheres.mat[s]
-                    _, ks_q = linear_stiffness(mats[mq, M_E], r, mats[mq, M_NU], E_x, r if wall_like else R, nu_x)
-                    if ks_q > 0.0:
-                        slip += 0.5 * h2 / ks_q
-                sc.hactive[s, q] = 0
-                sc.hist[s, q, 0] = 0.0
-                sc.hist[s, q, 1] = 0.0
-                sc.hist[s, q, 2] = 0.0
-        for k in range(nsel):
-            if slot_of[k] < 0:
-                for q in range(MAXC):
-                    if not taken[q]:
-                        taken[q] = 1
-                        slot_of[k] = q
-                        break
-        # step 5: forces
-        b = spheres.body[s]
-        X0, X1, X2 = pos[b, 0], pos[b, 1], pos[b, 2]
         ms = spheres.mat[s]
         E_s = mats[ms, M_E]
         nu_s = mats[ms, M_NU]
-        kn, ks = linear_stiffness(E_s, r, nu_s, E_x, r if wall_like else R, nu_x)
-        mu = min(mats[ms, M_MU], mu_x)
-        cn = viscous_coefficient(xi, kn, bodies.mass[b]) if xi > 0.0 else 0.0
-        for k in range(nsel):
-            a = sel[k]
-            q = slot_of[k]
-            n0, n1, n2 = sc.c_normal[ci, k, 0], sc.c_normal[ci, k, 1], sc.c_normal[ci, k, 2]
-            overlap = R + r - sc.s_d[ci, a]
-            lever = r - 0.5 * overlap
-            c0 = x0 + lever * n0
-            c1 = x1 + lever * n1
-            c2 = x2 + lever * n2
-            sp0, sp1, sp2 = sc.s_p[ci, a, 0], sc.s_p[ci, a, 1], sc.s_p[ci, a, 2]
-            # velocity of the sleeper at c: interpolated node motion + mean spin about the lever
-            v0 = 0.0
-            v1 = 0.0
-            v2 = 0.0
-            w0 = 0.0
-            w1 = 0.0
-            w2 = 0.0
-            for e in range(3):
-                nd = sc.s_nodes[ci, a, e]
-                sc.c_nodes[ci, k, e] = nd
-                wt = sc.s_w[ci, a, e]
-                sc.c_w[ci, k, e] = wt
-                if nd >= 0:
-                    bn = sc.node_body[nd]
-                    v0 += wt * bodies.vel[bn, 0]
-                    v1 += wt * bodies.vel[bn, 1]
-                    v2 += wt * bodies.vel[bn, 2]
-                    w0 += wt * bodies.omega[bn, 0]
-                    w1 += wt * bodies.omega[bn, 1]
-                    w2 += wt * bodies.omega[bn, 2]
-            l0, l1, l2 = c0 - sp0, c1 - sp1, c2 - sp2
-            v0 += w1 * l2 - w2 * l1
-            v1 += w2 * l0 - w0 * l2
-            v2 += w0 * l1 - w1 * l0
-            a0, a1, a2 = c0 - X0, c1 - X1, c2 - X2
-            ws0, ws1, ws2 = bodies.omega[b, 0], bodies.omega[b, 1], bodies.omega[b, 2]
-            dv0 = bodies.vel[b, 0] + ws1 * a2 - ws2 * a1 - v0
-            dv1 = bodies.vel[b, 1] + ws2 * a0 - ws0 * a2 - v1
-            dv2 = bodies.vel[b, 2] + ws0 * a1 - ws1 * a0 - v2
-            spin_n = 0.5 * ((ws0 + w0) * n0 + (ws1 + w1) * n1 + (ws2 + w2) * n2)
-            g0, g1, g2, f_n, w_slip, w_visc = contact_force(
-                sc.hist[s, q], n0, n1, n2, dv0, dv1, dv2, spin_n, overlap, kn, ks, cn, mu, dt
-            )
-            slip += w_slip
-            visc += w_visc
-            sc.hactive[s, q] = 1
-            sc.hnormal[s, q, 0] = n0
-            sc.hnormal[s, q, 1] = n1
-            sc.hnormal[s, q, 2] = n2
-            spheres.force[s, 0] += g0
-            spheres.force[s, 1] += g1
-            spheres.force[s, 2] += g2
-            spheres.torque[s, 0] += a1 * g2 - a2 * g1
-            spheres.torque[s, 1] += a2 * g0 - a0 * g2
-            spheres.torque[s, 2] += a0 * g1 - a1 * g0
-            sc.c_force[ci, k, 0] = -g0
-            sc.c_force[ci, k, 1] = -g1
-            sc.c_force[ci, k, 2] = -g2
-            sc.c_torque[ci, k, 0] = -(l1 * g2 - l2 * g1)
-            sc.c_torque[ci, k, 1] = -(l2 * g0 - l0 * g2)
-            sc.c_torque[ci, k, 2] = -(l0 * g1 - l1 * g0)
-            sc.c_point[ci, k, 0] = c0
-            sc.c_point[ci, k, 1] = c1
-            sc.c_point[ci, k, 2] = c2
-            sc.c_overlap[ci, k] = overlap
-            sc.c_kn[ci, k] = kn
-            sc.c_key[ci, k] = sc.s_key[ci, a]
-            ratio = overlap / r
-            if ratio > worst:
-                worst = ratio
+        mu_s = mats[ms, M_MU]
+        r_x = r if wall_like else R  # the sleeper's radius in the stiffness
+        m = closest_features(sc, ci, pos, x0, x1, x2, reach)
+        local_minima(sc, ci, m)
+        nsel = merge_minima(sc, ci, m, pos, x0, x1, x2, R, cos_merge, sel)
+        slip = _match_slots(sc, ci, s, nsel, taken, slot_of, E_s, r, nu_s, E_x, r_x, nu_x, cos_merge, model, law, slip)
+        worst, slip, visc = _contact_forces(
+            bodies, spheres, sc, ci, s, nsel, sel, slot_of, x0, x1, x2, r, R, E_s, nu_s, mu_s, E_x, r_x, nu_x, mu_x,
+            dt, xi, model, law, worst, slip, visc,
+        )  # fmt: skip
     return worst, slip, visc
 
 
@@ -432,29 +295,44 @@ def _scatter(sc):
 
 
 @pjit
-def sleeper_contacts(bodies, spheres, mats, params, sc):
-    """All sphere-sleeper contacts of this step; adds to spheres.force/torque (call after
-    sphere_forces), fills sc.cforce/ctorque/count, adds the contacts' dissipation to the
-    ledger (block order). Returns the largest overlap / r."""
+def sleeper_contact_forces(bodies, spheres, mats, params, sc, laws):
+    """All sphere-sleeper contacts of this step with the law of row FAMILY_SLEEPER of
+    ``laws`` (Scene.laws); adds to spheres.force/torque (call after sphere_forces), fills
+    sc.cforce/ctorque/count, adds the contacts' dissipation to the ledger (block order).
+    Returns the largest overlap / r."""
     dt = params[P_DT]
     xi = params[P_XI]
+    law = laws[FAMILY_SLEEPER]
+    model = int(law[L_MODEL])
     nblk = (sc.n_cand[0] + CAND_BLOCK - 1) // CAND_BLOCK
     worst = 0.0
     work = np.zeros((nblk, 2))
     if nblk <= SERIAL_BLOCKS:
         # a resting sleeper has tens of candidates: waking a thread team costs more than them
         for blk in range(nblk):
-            w, work[blk, 0], work[blk, 1] = _candidate_block(blk, bodies, spheres, mats, sc, dt, xi, CAND_BLOCK)
+            w, work[blk, 0], work[blk, 1] = _candidate_block(
+                blk, bodies, spheres, mats, sc, dt, xi, CAND_BLOCK, model, law
+            )
             worst = max(worst, w)
     else:
         for blk in prange(nblk):
-            w, work[blk, 0], work[blk, 1] = _candidate_block(blk, bodies, spheres, mats, sc, dt, xi, CAND_BLOCK)
+            w, work[blk, 0], work[blk, 1] = _candidate_block(
+                blk, bodies, spheres, mats, sc, dt, xi, CAND_BLOCK, model, law
+            )
             worst = max(worst, w)
     for blk in range(nblk):
         params[P_E_SLIP] += work[blk, 0]
         params[P_E_VISC] += work[blk, 1]
     _scatter(sc)
     return worst
+
+
+def sleeper_contacts(bodies, spheres, mats, params, sc, laws=None):
+    """:func:`sleeper_contact_forces` called from Python; ``laws`` is Scene.laws (None: the
+    linear law, for callers that predate the law table)."""
+    if laws is None:
+        laws = np.zeros((N_FAMILIES, N_LAW))
+    return sleeper_contact_forces(bodies, spheres, mats, params, sc, laws)
 
 
 @jit

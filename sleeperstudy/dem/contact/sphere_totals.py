@@ -4,17 +4,113 @@ spheres unpack the namedtuple fields once (see pair_forces)."""
 
 import numpy as np
 
-from .._jit import dual, jit, prange
-from ..state import M_E, M_MU, M_NU, P_DT, P_E_SLIP, P_E_VISC, P_E_WALLS, P_XI
-from .law import linear_stiffness, shear_and_normal, viscous_coefficient
-
-BLOCK = 256
+from .._jit import BLOCK, dual, jit, prange
+from ..state import FAMILY_WALL, L_MODEL, M_E, M_MU, M_NU, P_DT, P_E_SLIP, P_E_VISC, P_E_WALLS, P_XI
+from .law import released_energy, respond
 
 
 @jit
-def _sphere_block(lo, hi, bodies, spheres, pairs, walls, mats, dt, xi):
-    """Totals for spheres lo .. hi-1; returns (largest wall overlap / R, slip work, viscous
-    work, work done by the walls) of their wall contacts [-, J, J, J]."""
+def _gather_pairs(s, X0, X1, X2, start, tstart, tpair, pforce, ppoint, povl):
+    """Force and torque about the body centre X of sphere s's pair contacts, rows (where s
+    is i) then transpose rows (where s is j, force negated)."""
+    f0 = 0.0
+    f1 = 0.0
+    f2 = 0.0
+    t0 = 0.0
+    t1 = 0.0
+    t2 = 0.0
+    for side in range(2):
+        q_lo = start[s] if side == 0 else tstart[s]
+        q_hi = start[s + 1] if side == 0 else tstart[s + 1]
+        sign = 1.0 if side == 0 else -1.0
+        for q in range(q_lo, q_hi):
+            p = q if side == 0 else tpair[q]
+            if povl[p] > 0.0:
+                g0 = sign * pforce[p, 0]
+                g1 = sign * pforce[p, 1]
+                g2 = sign * pforce[p, 2]
+                a0 = ppoint[p, 0] - X0
+                a1 = ppoint[p, 1] - X1
+                a2 = ppoint[p, 2] - X2
+                f0 += g0
+                f1 += g1
+                f2 += g2
+                t0 += a1 * g2 - a2 * g1
+                t1 += a2 * g0 - a0 * g2
+                t2 += a0 * g1 - a1 * g0
+    return f0, f1, f2, t0, t1, t2
+
+
+@jit
+def _wall_contact(s, w, b, r, x0, x1, x2, X0, X1, X2, E_s, nu_s, mu_s, bvel, bomega, bmass,
+                  wpos, wvel, wnormal, wu, whalf, wmat, wactive, hist, wsf, mats, dt, xi, model, law):  # fmt: skip
+    """Contact of sphere s (centre x, radius r, body b at X) with wall w; updates the wall
+    history hist[s, w] and force wsf[s, w]. Returns (in contact, force g on the sphere,
+    lever a = c - X, overlap / r, slip work, viscous work, work of the wall) [-, N, m, -, J,
+    J, J]; a contact that opens drops its shear spring as slip work."""
+    if wactive[w] == 0:
+        if wsf[s, w, 0] != 0.0 or wsf[s, w, 1] != 0.0 or wsf[s, w, 2] != 0.0 or hist[s, w, 0] != 0.0:
+            for k in range(3):
+                hist[s, w, k] = 0.0
+                wsf[s, w, k] = 0.0
+        return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    e0 = x0 - wpos[w, 0]
+    e1 = x1 - wpos[w, 1]
+    e2 = x2 - wpos[w, 2]
+    m0, m1, m2 = wnormal[w, 0], wnormal[w, 1], wnormal[w, 2]
+    d = e0 * m0 + e1 * m1 + e2 * m2
+    inside = abs(d) < r
+    if inside:
+        u0, u1, u2 = wu[w, 0], wu[w, 1], wu[w, 2]
+        v0 = m1 * u2 - m2 * u1
+        v1 = m2 * u0 - m0 * u2
+        v2 = m0 * u1 - m1 * u0
+        inside = abs(e0 * u0 + e1 * u1 + e2 * u2) <= whalf[w, 0] and abs(e0 * v0 + e1 * v1 + e2 * v2) <= whalf[w, 1]
+    mw = wmat[w]
+    if not inside:
+        released = 0.0
+        if wsf[s, w, 0] != 0.0 or wsf[s, w, 1] != 0.0 or wsf[s, w, 2] != 0.0 or hist[s, w, 0] != 0.0:
+            # the opening contact's shear spring is dropped: its energy is dissipated
+            h2 = hist[s, w, 0] * hist[s, w, 0] + hist[s, w, 1] * hist[s, w, 1] + hist[s, w, 2] * hist[s, w, 2]
+            released = released_energy(model, law, E_s, r, nu_s, mats[mw, M_E], r, mats[mw, M_NU], h2)
+            for k in range(3):
+                hist[s, w, k] = 0.0
+                wsf[s, w, k] = 0.0
+        return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, released, 0.0, 0.0
+    overlap = r - d
+    n0, n1, n2 = -m0, -m1, -m2
+    lever = r - 0.5 * overlap
+    c0 = x0 + lever * n0
+    c1 = x1 + lever * n1
+    c2 = x2 + lever * n2
+    a0 = c0 - X0
+    a1 = c1 - X1
+    a2 = c2 - X2
+    w0, w1, w2 = bomega[b, 0], bomega[b, 1], bomega[b, 2]
+    dv0 = bvel[b, 0] + w1 * a2 - w2 * a1 - wvel[w, 0]
+    dv1 = bvel[b, 1] + w2 * a0 - w0 * a2 - wvel[w, 1]
+    dv2 = bvel[b, 2] + w0 * a1 - w1 * a0 - wvel[w, 2]
+    spin_n = 0.5 * (w0 * n0 + w1 * n1 + w2 * n2)
+    g0, g1, g2, f_n, h0, h1, h2, w_slip, w_visc, _ = respond(
+        model, law, E_s, r, nu_s, mu_s, mats[mw, M_E], r, mats[mw, M_NU], mats[mw, M_MU], bmass[b], xi,
+        hist[s, w, 0], hist[s, w, 1], hist[s, w, 2], n0, n1, n2, dv0, dv1, dv2, spin_n, overlap, dt,
+    )  # fmt: skip
+    # the wall's contact point moves with the wall: power g . v_wall
+    wall_work = (g0 * wvel[w, 0] + g1 * wvel[w, 1] + g2 * wvel[w, 2]) * dt
+    hist[s, w, 0] = h0
+    hist[s, w, 1] = h1
+    hist[s, w, 2] = h2
+    wsf[s, w, 0] = g0
+    wsf[s, w, 1] = g1
+    wsf[s, w, 2] = g2
+    return True, g0, g1, g2, a0, a1, a2, overlap / r, w_slip, w_visc, wall_work
+
+
+@jit
+def _sphere_block(lo, hi, bodies, spheres, pairs, walls, mats, dt, xi, model, law):
+    """Totals for spheres lo .. hi-1 with wall law ``model``, ``law`` (dem.contact.law);
+    returns (largest wall overlap / R, slip work, viscous work, work done by the walls) of
+    their wall contacts [-, J, J, J]."""
     bpos = bodies.pos
     bvel = bodies.vel
     bomega = bodies.omega
@@ -48,122 +144,30 @@ def _sphere_block(lo, hi, bodies, spheres, pairs, walls, mats, dt, xi):
     for s in range(lo, hi):
         b = sbody[s]
         X0, X1, X2 = bpos[b, 0], bpos[b, 1], bpos[b, 2]
-        f0 = 0.0
-        f1 = 0.0
-        f2 = 0.0
-        t0 = 0.0
-        t1 = 0.0
-        t2 = 0.0
-        for side in range(2):
-            q_lo = start[s] if side == 0 else tstart[s]
-            q_hi = start[s + 1] if side == 0 else tstart[s + 1]
-            sign = 1.0 if side == 0 else -1.0
-            for q in range(q_lo, q_hi):
-                p = q if side == 0 else tpair[q]
-                if povl[p] > 0.0:
-                    g0 = sign * pforce[p, 0]
-                    g1 = sign * pforce[p, 1]
-                    g2 = sign * pforce[p, 2]
-                    a0 = ppoint[p, 0] - X0
-                    a1 = ppoint[p, 1] - X1
-                    a2 = ppoint[p, 2] - X2
-                    f0 += g0
-                    f1 += g1
-                    f2 += g2
-                    t0 += a1 * g2 - a2 * g1
-                    t1 += a2 * g0 - a0 * g2
-                    t2 += a0 * g1 - a1 * g0
+        f0, f1, f2, t0, t1, t2 = _gather_pairs(s, X0, X1, X2, start, tstart, tpair, pforce, ppoint, povl)
         # walls
         r = radius[s]
         x0, x1, x2 = pos[s, 0], pos[s, 1], pos[s, 2]
         ms = smat[s]
+        E_s = mats[ms, M_E]
+        nu_s = mats[ms, M_NU]
+        mu_s = mats[ms, M_MU]
         for w in range(nw):
-            if wactive[w] == 0:
-                if wsf[s, w, 0] != 0.0 or wsf[s, w, 1] != 0.0 or wsf[s, w, 2] != 0.0 or hist[s, w, 0] != 0.0:
-                    for k in range(3):
-                        hist[s, w, k] = 0.0
-                        wsf[s, w, k] = 0.0
-                continue
-            e0 = x0 - wpos[w, 0]
-            e1 = x1 - wpos[w, 1]
-            e2 = x2 - wpos[w, 2]
-            m0, m1, m2 = wnormal[w, 0], wnormal[w, 1], wnormal[w, 2]
-            d = e0 * m0 + e1 * m1 + e2 * m2
-            inside = abs(d) < r
-            if inside:
-                u0, u1, u2 = wu[w, 0], wu[w, 1], wu[w, 2]
-                v0 = m1 * u2 - m2 * u1
-                v1 = m2 * u0 - m0 * u2
-                v2 = m0 * u1 - m1 * u0
-                inside = (
-                    abs(e0 * u0 + e1 * u1 + e2 * u2) <= whalf[w, 0] and abs(e0 * v0 + e1 * v1 + e2 * v2) <= whalf[w, 1]
-                )
-            if not inside:
-                if wsf[s, w, 0] != 0.0 or wsf[s, w, 1] != 0.0 or wsf[s, w, 2] != 0.0 or hist[s, w, 0] != 0.0:
-                    # the opening contact's shear spring is dropped: its energy is dissipated
-                    h2 = hist[s, w, 0] * hist[s, w, 0] + hist[s, w, 1] * hist[s, w, 1] + hist[s, w, 2] * hist[s, w, 2]
-                    if h2 > 0.0:
-                        mw = wmat[w]
-                        _, ks = linear_stiffness(mats[ms, M_E], r, mats[ms, M_NU], mats[mw, M_E], r, mats[mw, M_NU])
-                        if ks > 0.0:
-                            slip += 0.5 * h2 / ks
-                    for k in range(3):
-                        hist[s, w, k] = 0.0
-                        wsf[s, w, k] = 0.0
-                continue
-            overlap = r - d
-            n0, n1, n2 = -m0, -m1, -m2
-            lever = r - 0.5 * overlap
-            c0 = x0 + lever * n0
-            c1 = x1 + lever * n1
-            c2 = x2 + lever * n2
-            mw = wmat[w]
-            kn, ks = linear_stiffness(mats[ms, M_E], r, mats[ms, M_NU], mats[mw, M_E], r, mats[mw, M_NU])
-            mu = min(mats[ms, M_MU], mats[mw, M_MU])
-            cn = viscous_coefficient(xi, kn, bmass[b]) if xi > 0.0 else 0.0
-            a0 = c0 - X0
-            a1 = c1 - X1
-            a2 = c2 - X2
-            w0, w1, w2 = bomega[b, 0], bomega[b, 1], bomega[b, 2]
-            dv0 = bvel[b, 0] + w1 * a2 - w2 * a1 - wvel[w, 0]
-            dv1 = bvel[b, 1] + w2 * a0 - w0 * a2 - wvel[w, 1]
-            dv2 = bvel[b, 2] + w0 * a1 - w1 * a0 - wvel[w, 2]
-            spin_n = 0.5 * (w0 * n0 + w1 * n1 + w2 * n2)
-            g0, g1, g2, f_n, h0, h1, h2, w_slip, w_visc = shear_and_normal(
-                hist[s, w, 0],
-                hist[s, w, 1],
-                hist[s, w, 2],
-                n0,
-                n1,
-                n2,
-                dv0,
-                dv1,
-                dv2,
-                spin_n,
-                overlap,
-                kn,
-                ks,
-                cn,
-                mu,
-                dt,
-            )
+            touch, g0, g1, g2, a0, a1, a2, ratio, w_slip, w_visc, w_work = _wall_contact(
+                s, w, b, r, x0, x1, x2, X0, X1, X2, E_s, nu_s, mu_s, bvel, bomega, bmass,
+                wpos, wvel, wnormal, wu, whalf, wmat, wactive, hist, wsf, mats, dt, xi, model, law,
+            )  # fmt: skip
             slip += w_slip
+            if not touch:
+                continue
             visc += w_visc
-            # the wall's contact point moves with the wall: power g . v_wall
-            wall_work += (g0 * wvel[w, 0] + g1 * wvel[w, 1] + g2 * wvel[w, 2]) * dt
-            hist[s, w, 0] = h0
-            hist[s, w, 1] = h1
-            hist[s, w, 2] = h2
-            wsf[s, w, 0] = g0
-            wsf[s, w, 1] = g1
-            wsf[s, w, 2] = g2
+            wall_work += w_work
             f0 += g0
             f1 += g1
             f2 += g2
             t0 += a1 * g2 - a2 * g1
             t1 += a2 * g0 - a0 * g2
             t2 += a0 * g1 - a1 * g0
-            ratio = overlap / r
             if ratio > worst:
                 worst = ratio
         sforce[s, 0] = f0
@@ -175,24 +179,27 @@ def _sphere_block(lo, hi, bodies, spheres, pairs, walls, mats, dt, xi):
     return worst, slip, visc, wall_work
 
 
-def _sphere_forces(bodies, spheres, pairs, walls, mats, params):
+def _sphere_forces(bodies, spheres, pairs, walls, mats, params, laws):
     """Fill spheres.force / spheres.torque (torque about the owning body's centre).
 
     Sphere-wall geometry: d = (x - p) . n_w, overlap = R - d for |d| < R with the centre's
     projection inside the wall's rectangle; contact normal (sphere -> wall) is -n_w,
     contact point x - n_w (R - overlap/2); both radii in kn, ks are R (PHYSICS.md sec. 3).
-    Adds the wall contacts' dissipation and the walls' work to the ledger (block order).
-    Returns the largest wall overlap / R.
+    The law is row FAMILY_WALL of ``laws`` (Scene.laws). Adds the wall contacts'
+    dissipation and the walls' work to the ledger (block order). Returns the largest wall
+    overlap / R.
     """
     dt = params[P_DT]
     xi = params[P_XI]
+    law = laws[FAMILY_WALL]
+    model = int(law[L_MODEL])
     ns = spheres.radius.shape[0]
     nblocks = (ns + BLOCK - 1) // BLOCK
     worst = 0.0
     work = np.zeros((nblocks, 3))
     for c in prange(nblocks):
         w, work[c, 0], work[c, 1], work[c, 2] = _sphere_block(
-            c * BLOCK, min(ns, (c + 1) * BLOCK), bodies, spheres, pairs, walls, mats, dt, xi
+            c * BLOCK, min(ns, (c + 1) * BLOCK), bodies, spheres, pairs, walls, mats, dt, xi, model, law
         )
         worst = max(worst, w)
     for c in range(nblocks):

@@ -1,0 +1,151 @@
+"""The kernels see a contact law only through dem.contact.law: proved with the SCALED test
+double (the linear law with kn and ks times a factor, dem.contact.scaled).
+
+- factor 1 reproduces the linear law bit for bit on all three pair families;
+- factor 4 on a head-on collision halves its duration, t_c = pi sqrt(m_eff / kn) (the
+  linear spring of PHYSICS.md sec. 3, see test_two_sphere_collision);
+- a small box with spheres, walls and a dropped sleeper runs with the test double on every
+  family and closes its energy balance as the linear law does (the elastic energy and the
+  released springs come from the law, so a law the ledger did not see would not close).
+"""
+
+import math
+
+import numba
+import numpy as np
+import pytest
+from scenes import spheres_scene
+
+from sleeperstudy.dem.contact import law
+from sleeperstudy.io.checkpoint import load_checkpoint, save_checkpoint
+from sleeperstudy.scene import energy, engine
+from sleeperstudy.scene.assemble import box_walls, make_bodies, make_spheres, make_walls
+from sleeperstudy.sleeper import model as sleeper_model
+from sleeperstudy.sleeper.mesh import prism_mesh
+from sleeperstudy.sleeper.model import add_sleeper, run_coupled
+
+R = 0.01
+E = 1e8
+RHO = 2500.0
+V0 = 0.5
+R_S = 0.02
+
+
+def _scaled_everywhere(factor):
+    rec = law.pack_law(law.SCALED, factor)
+    return law.law_table(pair=rec, wall=rec, sleeper=rec)
+
+
+T_C = math.pi * math.sqrt(RHO * 4 / 3 * math.pi * R**3 / 2 / (E * R))  # linear: kn = E R, m_eff = m / 2
+
+
+def test_scaled_law_with_factor_4_halves_the_contact_duration_of_a_head_on_collision():
+    """kn -> 4 kn: t_c = pi sqrt(m_eff / 4 kn) = t_c(linear) / 2, within 2 steps + 0.2 % of
+    t_c(linear) (the tolerance of test_two_sphere_collision); elastic, so the rebound speed
+    is unchanged (0.5 %)."""
+    dt = T_C / 2000
+    scene = spheres_scene([[-R - 2 * V0 * dt, 0, 0], [R + 2 * V0 * dt, 0, 0]], R, [(E, 0.3, 0.0, RHO)],
+                          gravity=(0, 0, 0), dt_fixed=dt)  # fmt: skip
+    scene.laws = law.law_table(pair=law.pack_law(law.SCALED, 4.0))
+    scene.bodies.vel[0, 0] = V0
+    scene.bodies.vel[1, 0] = -V0
+    in_contact = []
+    engine.run(scene, steps=int(0.75 * T_C / dt), chunk=1, on_chunk=lambda s: in_contact.append(s.pairs.overlap[0] > 0))
+    duration = np.count_nonzero(in_contact) * dt
+    assert abs(duration - T_C / 2) <= 2 * dt + 0.002 * T_C
+    assert (scene.bodies.vel[1, 0] - scene.bodies.vel[0, 0]) / (2 * V0) == pytest.approx(1.0, rel=5e-3)
+
+
+def _box_with_sleeper(laws):
+    """Two layers of spheres (5 x 3 on the floor of a walled box, 4 x 2 in their pockets,
+    falling into them) and a short sleeper resting on the top layer."""
+    g = 2.02 * R_S
+    X, Y = np.meshgrid(np.arange(-2, 3) * g, np.arange(-1, 2) * g, indexing="ij")
+    bottom = np.column_stack([X.ravel(), Y.ravel(), np.full(X.size, R_S)])
+    z_top = R_S + math.sqrt(4.0 - 2.0 * 1.01**2) * R_S + 1e-5
+    X, Y = np.meshgrid((np.arange(-2, 2) + 0.5) * g, (np.arange(-1, 1) + 0.5) * g, indexing="ij")
+    top = np.column_stack([X.ravel(), Y.ravel(), np.full(X.size, z_top)])
+    centres = np.vstack([bottom, top])
+    n = len(centres)
+    mass = 0.09
+    b = make_bodies(centres, np.full(n, mass), np.full((n, 3), 0.4 * mass * R_S**2), first_sphere=np.arange(n + 1))
+    s = make_spheres(np.arange(n), np.zeros((n, 3)), np.full(n, R_S), np.zeros(n, np.int64))
+    mats = np.array([[30e9, 0.2, 0.45, 2660.0], [200e9, 0.28, 0.2, 7834.0]])
+    walls = make_walls(box_walls(0.24, 0.14, 0.2, mat=1), n)
+    scene = engine.new_scene(b, s, walls, mats, engine.make_params(damping=0.2))
+    scene.laws = laws
+    mesh = prism_mesh(length=0.16, width=0.08, height=0.04, stations=4)
+    model = add_sleeper(scene, mesh, block_y=False, offset=(0.0, 0.0, z_top + R_S + 0.006 + 0.02))
+    return scene, model
+
+
+@pytest.fixture
+def laws_in_the_coupled_step(monkeypatch):
+    """Run the coupled step with the scene's law table (sleeper.model calls advance_coupled
+    without one, which means the linear law)."""
+    plain = sleeper_model.advance_coupled
+    current = {}
+
+    def with_laws(*args):
+        return plain(*args, laws=current["laws"])
+
+    monkeypatch.setattr(sleeper_model, "advance_coupled", with_laws)
+    return current
+
+
+def _run(laws, current, steps):
+    scene, model = _box_with_sleeper(laws)
+    current["laws"] = scene.laws
+    numba.set_num_threads(1)
+    try:
+        run_coupled(scene, model, steps=500, chunk=500)  # contacts evaluated before the balance starts
+        start = energy.snapshot(scene, model)
+        run_coupled(scene, model, steps=steps, chunk=500)
+    finally:
+        numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    delta = {}
+    energy.accumulate(delta, start, energy.snapshot(scene, model))
+    return scene, model, energy.balance(delta)
+
+
+def _arrays(scene, model):
+    out = {f"bodies.{k}": getattr(scene.bodies, k) for k in scene.bodies._fields}
+    out |= {f"spheres.{k}": getattr(scene.spheres, k) for k in scene.spheres._fields}
+    out |= {f"pairs.{k}": getattr(scene.pairs, k) for k in scene.pairs._fields}
+    out |= {f"walls.{k}": getattr(scene.walls, k) for k in scene.walls._fields}
+    out |= {f"contacts.{k}": getattr(model.contacts, k) for k in model.contacts._fields}
+    return out | {"params": scene.params, "clock": scene.clock, "dt_info": scene.dt_info}
+
+
+def test_scaled_law_with_factor_1_gives_arrays_identical_to_the_linear_law(laws_in_the_coupled_step):
+    a = _run(law.law_table(), laws_in_the_coupled_step, 4000)
+    b = _run(_scaled_everywhere(1.0), laws_in_the_coupled_step, 4000)
+    assert b[1].contact_count > 0 and int(b[0].pairs.start[-1]) > 0
+    assert np.count_nonzero(b[0].walls.sphere_force) > 0
+    x, y = _arrays(*a[:2]), _arrays(*b[:2])
+    for k in x:
+        assert np.array_equal(x[k], y[k]), k
+
+
+def test_box_with_sleeper_closes_its_energy_balance_with_the_test_double_on_every_family(laws_in_the_coupled_step):
+    """Factor 2 on ballast-ballast, ballast-box and ballast-sleeper: the balance closes within
+    1 % of the largest term, as the linear law's does; the stiffer contacts shorten dt."""
+    scene_l, model_l, lin = _run(law.law_table(), laws_in_the_coupled_step, 4000)
+    scene_s, model_s, sca = _run(_scaled_everywhere(2.0), laws_in_the_coupled_step, 4000)
+    for b in (lin, sca):
+        assert b["scale"] > 0.0 and b["slip"] >= 0.0 and b["damping"] > 0.0
+        assert abs(b["relative_error"]) < 0.01, b
+    assert model_s.contact_count > 0 and model_l.contact_count > 0
+    assert np.count_nonzero(scene_s.walls.sphere_force) > 0
+    kn_ratio = model_s.contacts.c_kn[model_s.contacts.c_overlap > 0].max() / model_l.contacts.c_kn[
+        model_l.contacts.c_overlap > 0].max()  # fmt: skip
+    assert kn_ratio == pytest.approx(2.0, rel=1e-12)
+
+
+def test_a_checkpoint_loads_with_the_linear_law(tmp_path):
+    """The law table is not in checkpoint files yet (those written before it, and now): a
+    loaded scene has the default, the linear law on every family."""
+    scene = spheres_scene([[0, 0, 0.05]], R, [(E, 0.3, 0.5, RHO)])
+    save_checkpoint(tmp_path / "c.h5", scene, "{}", "test", "mid")
+    loaded, _ = load_checkpoint(tmp_path / "c.h5")
+    assert np.array_equal(loaded.laws, law.law_table())
