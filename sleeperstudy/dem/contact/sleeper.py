@@ -41,9 +41,7 @@ import numpy as np
 from .._jit import jit, pjit, prange
 from ..state import FAMILY_SLEEPER, L_MODEL, M_E, M_MU, M_NU, N_FAMILIES, N_LAW, P_DT, P_E_SLIP, P_E_VISC, P_XI
 from .law import released_energy, respond
-from .sleeper_features import F_EDGE, F_FACE, F_NODE, MAXC, MAXF, closest_features, local_minima, merge_minima
-
-__all__ = ["F_EDGE", "F_FACE", "F_NODE", "MAXC", "MAXF"]  # the feature keys and capacities live in sleeper_features
+from .sleeper_features import MAXC, MAXF, closest_features, local_minima, merge_minima  # noqa: F401  (MAXF: sleeper.model)
 
 # external parameter record columns
 X_E, X_NU, X_MU, X_MODE, X_RADIUS, X_COS_MERGE = 0, 1, 2, 3, 4, 5
