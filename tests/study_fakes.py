@@ -1,6 +1,6 @@
 """Fake phase runners for the study-layer tests (module level, so a spawn pool can pickle them).
 
-They honour the pipeline contract (``sleeperstudy.pipeline``): each writes ``checkpoint.h5``
+They honour the phase contract (``sleeperstudy.protocols``): each writes ``checkpoint.h5``
 and ``result.h5`` into its run folder, resumes from its own checkpoint, and returns a
 JSON-able summary. The results are deterministic functions of the config (plausible
 shapes: W-shaped deflection, settlement growing with the cycles, contacts rising with the

@@ -200,7 +200,7 @@ class RunConfig(Strict):
 
 
 def preset(name: str) -> RunConfig:
-    """``thesis`` (PHYSICS.md as written) or ``small`` (fast: coarse stones, soft, short)."""
+    """``thesis`` (docs/model.md as written) or ``small`` (fast: coarse stones, soft, short)."""
     if name == "thesis":
         return RunConfig(preset="thesis")
     if name == "small":

@@ -100,7 +100,7 @@ def parse_levels(items: Sequence[str] | None) -> dict[str, list[float]]:
 
 def sleeper_for_stations(base: RunConfig, stations: int) -> dict[str, float]:
     """Node density and link modulus for a ``stations`` mesh of the base sleeper: the sleeper
-    mass (PHYSICS.md sec. 5, rho = m / (pi R^2 sum L)) and the static cantilever tip
+    mass (docs/model.md sec. 5, rho = m / (pi R^2 sum L)) and the static cantilever tip
     deflection (linear in 1/E) equal those of the base mesh, so only the discretisation changes."""
     from ..sleeper.calibrate import static_cantilever
     from ..sleeper.mesh import density_for_mass, node_masses, prism_mesh

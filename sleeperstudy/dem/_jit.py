@@ -1,4 +1,4 @@
-"""The one place that sets numba's jit flags (DESIGN.md: no inline flags elsewhere).
+"""The one place that sets numba's jit flags (docs/architecture.md, "Kernels": no inline flags elsewhere).
 
 ``cache=True`` keeps compiled kernels on disk between processes.
 ``error_model="numpy"`` drops Python's zero-division checks from hot loops.

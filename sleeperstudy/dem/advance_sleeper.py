@@ -28,8 +28,8 @@ def integrate_nodes(bodies, params):
     Translation and local damping exactly as dem.integrate (leapfrog, per component
     a_k <- a_k (1 - lambda sign(a_k (v_k + a_k dt / 2)))). Rotation: for an isotropic body the
     free rotor is a uniform rotation about the fixed world L, so after the torque kick
-    L <- L + T dt the orientation turns by |omega| dt about omega = L / I (exact; PHYSICS.md
-    sec. 6 "spherical update for nodes"). Body-frame angmom is kept consistent with
+    L <- L + T dt the orientation turns by |omega| dt about omega = L / I (exact; docs/model.md
+    sec. 6 (\"Integration\")). Body-frame angmom is kept consistent with
     dem.integrate, so a state can move between the two integrators.
     Returns (max speed, any non-finite).
     """

@@ -1,4 +1,4 @@
-"""Cohesive 6-DOF beam links between sleeper nodes (PHYSICS.md sec. 4; Bourrier et al. 2013).
+"""Cohesive 6-DOF beam links between sleeper nodes (docs/model.md sec. 4; Bourrier et al. 2013).
 
 Stiffnesses are fixed at creation from the initial length L0 (node radius R):
 ``kn = E pi R^2 / L0``, ``ks = 12 E I / L0^3``, ``kr = E I / L0``, ``ktw = G J / L0`` with
@@ -319,7 +319,7 @@ def load_signal(t, sig):
     mode sig[SIG_MODE]: SIG_CONSTANT sig[SIG_VALUE]; SIG_RAMP linear from sig[SIG_FROM] at
     t = sig[SIG_T_START] to sig[SIG_TO] at t = sig[SIG_T_END], then held; SIG_CYCLIC
     ``F_min + F_a (1 - cos(2 pi f (t - t0)))`` with F_min = sig[SIG_FMIN], F_max = sig[SIG_FMAX],
-    f = sig[SIG_FREQ], t0 = sig[SIG_T0] (PHYSICS.md sec. 7), F_min before t0.
+    f = sig[SIG_FREQ], t0 = sig[SIG_T0] (docs/model.md sec. 7), F_min before t0.
     """
     mode = int(sig[SIG_MODE])
     if mode == SIG_CONSTANT:

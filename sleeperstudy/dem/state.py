@@ -75,7 +75,7 @@ Pairs = namedtuple(
     ],
 )
 
-# Flat parameter record (DESIGN.md: a float64 array indexed by these names)
+# Flat parameter record (docs/architecture.md, "State and parameter records": a float64 array indexed by these names)
 P_DT = 0  # [s] time step
 P_DAMPING = 1  # [-] local (Cundall) damping lambda
 P_XI = 2  # [-] viscous normal damping ratio (0 = none)
@@ -106,7 +106,7 @@ FAMILY_SLEEPER = 2  # ballast-sleeper (PFM surface)
 N_FAMILIES = 3
 L_MODEL = 0  # law id (dem.contact.law.LINEAR, SCALED, ...), stored as a float
 L_SCALE = 1  # [-] stiffness factor of the SCALED test law
-N_LAW = 8  # record length: room for the Hertz-Mindlin / CDM parameters (PHYSICS.md sec. 3a)
+N_LAW = 8  # record length: room for the Hertz-Mindlin / CDM parameters (docs/model.md sec. 3a)
 
 # Per-contact history, named once: the carry (dem.neighbours.carry_history) and the edits
 # (scene.edit.remove_bodies, spatial_sort) copy rows over these lists. A law that keeps

@@ -1,4 +1,4 @@
-"""Automatic time step from the stiffnesses present (PHYSICS.md sec. 6).
+"""Automatic time step from the stiffnesses present (docs/model.md sec. 6).
 
 dt = safety * sqrt(2) * min_b min(sqrt(m_b / K_t,b), sqrt(I_min,b / K_r,b)),
 K_t,b = sum of kn over the body's contacts (kn >= ks here, so this bounds every axis),

@@ -1,4 +1,4 @@
-"""Ballast bed preparation (PHYSICS.md sec. 7, phases 1-2): rainfall, settling, floor
+"""Ballast bed preparation (docs/model.md sec. 7, phases 1-2): rainfall, settling, floor
 vibration, material update, plate compaction with trimming, final relaxation."""
 
 from __future__ import annotations

@@ -1,5 +1,5 @@
-"""Cyclic loading (PHYSICS.md sec. 7, phase 4) from a placed sleeper, with the thesis's
-measurements at every load extreme (PHYSICS.md sec. 8)."""
+"""Cyclic loading (docs/model.md sec. 7, phase 4) from a placed sleeper, with the thesis's
+measurements at every load extreme (docs/model.md sec. 8)."""
 
 from __future__ import annotations
 

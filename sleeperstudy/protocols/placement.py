@@ -1,4 +1,4 @@
-"""Sleeper placement (PHYSICS.md sec. 7, phase 3): the sleeper centred just above the bed,
+"""Sleeper placement (docs/model.md sec. 7, phase 3): the sleeper centred just above the bed,
 dropped under gravity with every node's y translation blocked, relaxed, then both railhead
 forces ramped linearly to F_min and held. The placed state is shared by every loading."""
 

@@ -29,7 +29,7 @@ class ClumpTemplate:
 def three_sphere_offsets(r1: float, r2: float, r3: float) -> np.ndarray:
     """Centres of three touching spheres in one plane: 1 and 2 on the x axis, 3 touching both.
 
-    The thesis gives radii only; this planar, mutually touching layout (PHYSICS.md sec. 2)
+    The thesis gives radii only; this planar, mutually touching layout (docs/model.md sec. 2)
     keeps the major axis 2 (r1 + r2).
     """
     d12 = r1 + r2

@@ -1,4 +1,4 @@
-"""Calibration of the PFM sleeper (PHYSICS.md sec. 5): node density and node Young's modulus.
+"""Calibration of the PFM sleeper (docs/model.md sec. 5): node density and node Young's modulus.
 
 Three ways to the node modulus that makes the shell bend like the real sleeper
 (E_real, I_real = W H^3 / 12; thesis sec. 3.3.2, eqs. 9-10):
@@ -155,7 +155,7 @@ def dynamic_cantilever(
 
 
 def analytic_modulus(sleeper: Sleeper = THESIS, cantilever: Cantilever = CANTILEVER) -> float:
-    """E_node ~ E_real (W H^3 / 12) / (4 pi R^2 (H/2)^2) (PHYSICS.md sec. 5)."""
+    """E_node ~ E_real (W H^3 / 12) / (4 pi R^2 (H/2)^2) (docs/model.md sec. 5)."""
     E_real, width, height, radius = cantilever.E_real, sleeper.width, sleeper.height, sleeper.node_radius
     return E_real * width * height**3 / 12.0 / (4.0 * math.pi * radius**2 * (0.5 * height) ** 2)
 

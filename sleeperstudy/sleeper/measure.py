@@ -1,4 +1,4 @@
-"""What a loading run measures on the sleeper (PHYSICS.md sec. 8), from one state.
+"""What a loading run measures on the sleeper (docs/model.md sec. 8), from one state.
 
 Definitions (docs/loading.md):
 - deflection profile: per station along x, the mean height of the bottom nodes minus the

@@ -1,4 +1,4 @@
-"""The PFM sleeper mesh: nodes, connections (beam links) and PFacets (PHYSICS.md sec. 4).
+"""The PFM sleeper mesh: nodes, connections (beam links) and PFacets (docs/model.md sec. 4).
 
 A mesh is generated from parameters (:func:`prism_mesh`, the thesis's timber sleeper and the
 calibration cantilever) or imported from Gmsh (``mesh_io.read_mesh``: MEDIT ``.mesh`` as the
@@ -319,12 +319,12 @@ def node_masses(mesh: SleeperMesh, rho: float) -> tuple[np.ndarray, np.ndarray]:
 
 
 def density_for_mass(mesh: SleeperMesh, target_mass: float) -> float:
-    """rho_node = target_mass / (pi R^2 sum L) (PHYSICS.md sec. 5)."""
+    """rho_node = target_mass / (pi R^2 sum L) (docs/model.md sec. 5)."""
     return float(target_mass / (np.pi * mesh.radius**2 * mesh.link_lengths().sum()))
 
 
 def railhead_nodes(mesh: SleeperMesh, x: float, n: int = 4) -> np.ndarray:
-    """The ``n`` top-surface nodes nearest to the railhead at ``x`` (PHYSICS.md sec. 7).
+    """The ``n`` top-surface nodes nearest to the railhead at ``x`` (docs/model.md sec. 7).
 
     Top surface: nodes within 1e-6 of the highest node z. Ties in distance are broken by
     node id, so the choice is deterministic.

@@ -1,6 +1,6 @@
 """The linear stiffness of the sleeper's link network, outside the kernels.
 
-The beam link stiffnesses (PHYSICS.md sec. 4): ``kn = E pi R^2 / L0``, ``ks = 12 E I / L0^3``,
+The beam link stiffnesses (docs/model.md sec. 4): ``kn = E pi R^2 / L0``, ``ks = 12 E I / L0^3``,
 ``kr = E I / L0``, ``ktw = G 2 I / L0`` with ``I = pi R^4 / 4`` and ``G = E / (2 (1 + nu))``.
 The kernel side builds them in ``dem.links.make_links``; on the Python side
 :func:`link_stiffness_values` is the one place that writes them. From those: the
@@ -22,7 +22,7 @@ from .mesh import SleeperMesh
 
 
 def link_stiffness_values(mesh: SleeperMesh, E: float, nu: float):
-    """kn, ks, kr, ktw (nl,) of PHYSICS.md sec. 4 for the mesh's links."""
+    """kn, ks, kr, ktw (nl,) of docs/model.md sec. 4 for the mesh's links."""
     R = mesh.radius
     L0 = mesh.link_lengths()
     I = math.pi * R**4 / 4.0

@@ -1,7 +1,7 @@
 """Run ids and the run graph bed -> placement -> load, deduplicated by phase hash.
 
 A run's id is ``sha256(canonical JSON of {"phase": phase, "spec": phase_spec(config, phase)})``
-cut to 12 hex digits. ``phase_spec`` (``sleeperstudy.pipeline``) holds only what a phase
+cut to 12 hex digits. ``phase_spec`` (``sleeperstudy.config.phases``) holds only what a phase
 depends on, so every placement on a bed shares one bed run and every F_max on a placement
 shares one placement run.
 """

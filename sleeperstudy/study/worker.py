@@ -33,7 +33,7 @@ class RunFailed(SleeperstudyError, RuntimeError):
 
 
 def default_runners() -> dict[str, Callable[..., dict]]:
-    """The real phase functions of :mod:`sleeperstudy.pipeline`."""
+    """The real phase functions of :mod:`sleeperstudy.protocols`."""
     from .. import protocols
 
     return {"bed": protocols.run_bed, "placement": protocols.run_placement, "load": protocols.run_load}

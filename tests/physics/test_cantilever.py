@@ -1,4 +1,4 @@
-"""Calibration cantilever of the PFM sleeper (thesis sec. 3.3.2, PHYSICS.md sec. 5).
+"""Calibration cantilever of the PFM sleeper (thesis sec. 3.3.2, docs/model.md sec. 5).
 
 7.8 m (3 x 2.6 m) shell beam, cross-section 0.26 x 0.16 m, node radius 6 mm, nodes on the
 4 long edges every 2.6/30 m, clamped at x = 0 (all dofs of the first station), 2500 N
@@ -24,7 +24,7 @@ TIP_EB = 2500.0 * 7.8**3 / (3.0 * EI_REAL)
 
 def test_reference_value():
     assert TIP_EB == pytest.approx(0.3224, abs=1e-4)
-    # E_node ~ E_real I_real / (4 pi R^2 (H/2)^2) = 423.6 GPa (PHYSICS.md sec. 5)
+    # E_node ~ E_real I_real / (4 pi R^2 (H/2)^2) = 423.6 GPa (docs/model.md sec. 5)
     assert analytic_modulus() == pytest.approx(423.6e9, rel=1e-3)
 
 

@@ -1,4 +1,4 @@
-"""Mass, centre and principal inertia of the thesis clump (PHYSICS.md sec. 2) against an
+"""Mass, centre and principal inertia of the thesis clump (docs/model.md sec. 2) against an
 independent voxel quadrature of the union of its spheres (a 0.4 mm grid; the spheres do
 not overlap, so the union's moments are the sums the builder uses)."""
 

@@ -3,7 +3,7 @@ double (the linear law with kn and ks times a factor, dem.contact.scaled).
 
 - factor 1 reproduces the linear law bit for bit on all three pair families;
 - factor 4 on a head-on collision halves its duration, t_c = pi sqrt(m_eff / kn) (the
-  linear spring of PHYSICS.md sec. 3, see test_two_sphere_collision);
+  linear spring of docs/model.md sec. 3, see test_two_sphere_collision);
 - a small box with spheres, walls and a dropped sleeper runs with the test double on every
   family and closes its energy balance as the linear law does (the elastic energy and the
   released springs come from the law, so a law the ledger did not see would not close).

@@ -1,4 +1,4 @@
-"""Sphere vs PFM sleeper contacts: every rule of PHYSICS.md sec. 4 ("External mechanics").
+"""Sphere vs PFM sleeper contacts: every rule of docs/model.md sec. 4 ("External mechanics").
 
 Reference force: the linear law ``f_n = kn (R + r - d)`` with d the distance of the sphere
 centre to the skeleton (Minkowski sum of PFacets, connections and nodes with radius R),

@@ -1,7 +1,7 @@
 """The sleeper coupled to ballast spheres: determinism, load transfer and sliding under load.
 
 Force balance at rest (Newton): the ballast carries the sleeper weight plus the railhead
-loads, sum_k F_z,k = m_sleeper g + F_L + F_R (PHYSICS.md sec. 8, thesis sec. 4.5).
+loads, sum_k F_z,k = m_sleeper g + F_L + F_R (docs/model.md sec. 8, thesis sec. 4.5).
 """
 
 import math

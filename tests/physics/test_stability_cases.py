@@ -1,12 +1,12 @@
 """Stiff and extreme cases (issue 7) on the tiny box of ``phase_configs.tiny_config``.
 
 Each case runs the real phase code and asserts what proves it stable: a finite state, no
-instability stop, the automatic time step responding as PHYSICS.md sec. 6 says, bounded
+instability stop, the automatic time step responding as docs/model.md sec. 6 says, bounded
 energies, and the figure the case is about. The time step (docs/dem.md "Time step") is
 
     dt = safety sqrt(2) min_b min(sqrt(m_b / K_t,b), sqrt(I_min,b / K_r,b)),
 
-K summing every contact's kn and the beam links' Gershgorin row sums (sleeper_engine.link_kext)
+K summing every contact's kn and the beam links' Gershgorin row sums (sleeper.stiffness.link_kext)
 on body b; ``scene.dt_info`` holds (safety, fixed dt, sqrt(2) min sqrt(m/K), limiting body).
 The small-preset figures of the same cases are in docs/stability.md (studies/stability.toml).
 """
@@ -161,7 +161,7 @@ def test_links_at_4240_gpa_place_the_sleeper_stably(store, base):
 def test_steel_walls_step_follows_the_harmonic_contact_stiffness(base):
     """Same bed state, ballast 3 -> 30 GPa against 200 GPa steel walls: ballast-ballast
     kn = E R grows 10x, ballast-wall kn = 2 E E_s R / (E + E_s) grows 10 (E_s + 3) / (E_s + 30)
-    = 8.83x (Yade FrictPhys; contact_law.linear_stiffness), so the step must fall by a factor
+    = 8.83x (Yade FrictPhys; dem.contact.law.stiffness), so the step must fall by a factor
     between 1/sqrt(10) and 1/sqrt(8.83), whichever contacts the limiting body has."""
     scene, _ = final_state(base["bed"][1])
     assert scene.mats[0, 0] == 3e9 and scene.mats[1, 0] == 200e9

@@ -1,4 +1,4 @@
-"""Head-on collision of two spheres with the linear law (PHYSICS.md sec. 3).
+"""Head-on collision of two spheres with the linear law (docs/model.md sec. 3).
 
 Linear spring kn (+ dashpot c_n = 2 xi sqrt(m_eff kn)): the overlap obeys
 m_eff d'' + c_n d' + kn d = 0 while in contact, so (e.g. Schwager & Poeschel 2007,

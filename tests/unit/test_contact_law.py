@@ -1,5 +1,5 @@
 """The contact-law interface (dem.contact.law) against hand formulas, and the law table's
-defaults: a zero record is the linear law (PHYSICS.md sec. 3), as are scenes and
+defaults: a zero record is the linear law (docs/model.md sec. 3), as are scenes and
 checkpoints that carry no law table.
 
 Linear (Yade FrictPhys): kn = 2 (E_i R_i)(E_j R_j) / (E_i R_i + E_j R_j), ks the same with

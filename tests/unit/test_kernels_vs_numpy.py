@@ -1,4 +1,4 @@
-"""Each DEM kernel against a naive NumPy twin on small random systems (DESIGN.md)."""
+"""Each DEM kernel against a naive NumPy twin on small random systems (docs/architecture.md, "Tests")."""
 
 import numpy as np
 import pytest

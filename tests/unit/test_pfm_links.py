@@ -57,7 +57,7 @@ def _node_forces(bodies, links, u):
 
 
 def test_stiffness_formulas():
-    """kn = E pi R^2/L0, ks = 12 E I/L0^3, kr = E I/L0, ktw = G J/L0 (PHYSICS.md sec. 4)."""
+    """kn = E pi R^2/L0, ks = 12 E I/L0^3, kr = E I/L0, ktw = G J/L0 (docs/model.md sec. 4)."""
     mesh, bodies, links = _setup()
     E, nu, R = 424e9, 0.167, 0.006
     I = np.pi * R**4 / 4

@@ -18,7 +18,7 @@ from sleeperstudy.sleeper.mesh_io import read_mesh, write_medit, write_msh22
 
 def test_thesis_mesh_counts_and_mass():
     """Thesis sec. 3.3.1: 124 nodes, 366 connections, 244 PFacets; 74.63 kg at 10245 kg/m3,
-    sum of connection lengths 64.412 m (PHYSICS.md sec. 4)."""
+    sum of connection lengths 64.412 m (docs/model.md sec. 4)."""
     m = prism_mesh()
     assert (m.n_nodes, m.n_links, m.n_facets) == (124, 366, 244)
     assert m.n_nodes - m.n_links + m.n_facets == 2  # closed shell (Euler)

@@ -14,7 +14,7 @@ pair family's law record, a (N_LAW,) float64 row of ``Scene.laws`` (one row per 
 ``FAMILY_PAIR`` ballast-ballast, ``FAMILY_WALL`` ballast-box, ``FAMILY_SLEEPER``
 ballast-sleeper; slots named ``L_*`` in dem.state). :func:`pack_law` is the one place that
 fills a record; an all-zero record is the linear law, so scenes and checkpoints from before
-the law table read as linear. Laws: dem.contact.linear (PHYSICS.md sec. 3) and
+the law table read as linear. Laws: dem.contact.linear (docs/model.md sec. 3) and
 dem.contact.scaled (a test double, and the template for the next law).
 """
 
@@ -25,7 +25,7 @@ from ..state import FAMILY_PAIR, FAMILY_SLEEPER, FAMILY_WALL, L_MODEL, L_SCALE, 
 from . import linear, scaled
 from .linear import damping_ratio_from_restitution  # noqa: F401  (protocols set xi from e)
 
-LINEAR = 0  # PHYSICS.md sec. 3, dem.contact.linear
+LINEAR = 0  # docs/model.md sec. 3, dem.contact.linear
 SCALED = 1  # linear with both stiffnesses times law[L_SCALE], dem.contact.scaled (test double)
 MODELS = {"linear": LINEAR, "scaled": SCALED}
 FAMILIES = {"pair": FAMILY_PAIR, "wall": FAMILY_WALL, "sleeper": FAMILY_SLEEPER}

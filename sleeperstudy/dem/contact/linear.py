@@ -1,4 +1,4 @@
-"""The linear contact law of PHYSICS.md sec. 3 (Yade FrictPhys + Cundall-Strack), law id
+"""The linear contact law of docs/model.md sec. 3 (Yade FrictPhys + Cundall-Strack), law id
 ``LINEAR`` of dem.contact.law.
 
 Shared vocabulary: ``overlap`` > 0 in contact, ``normal`` points from body i to body j,

@@ -4,7 +4,7 @@ with both stiffnesses multiplied by the factor ``law[L_SCALE]`` of its law recor
 It exists to prove that the kernels see a law only through dem.contact.law (a factor of 1
 reproduces the linear law bit for bit; a factor of 4 halves a collision's duration), and it
 is the template for the next law. A new law (Hertz-Mindlin, the conical damage model of
-PHYSICS.md sec. 3a) is one module like this one:
+docs/model.md sec. 3a) is one module like this one:
 
 1. its parameter slots, named in dem.state next to ``L_SCALE`` (the record is
    ``N_LAW`` floats; slot ``L_MODEL`` holds the law id), packed by dem.contact.law.pack_law;

@@ -1,4 +1,4 @@
-"""Ballast spheres against the PFM sleeper surface (PHYSICS.md sec. 3-4).
+"""Ballast spheres against the PFM sleeper surface (docs/model.md sec. 3-4).
 
 The surface is the Minkowski sum of the skeleton (PFacet triangles, their edges and nodes)
 with the node radius R. A sphere (centre c, radius r) overlaps it by ``R + r - d`` where d is

@@ -184,7 +184,7 @@ def _sphere_forces(bodies, spheres, pairs, walls, mats, params, laws):
 
     Sphere-wall geometry: d = (x - p) . n_w, overlap = R - d for |d| < R with the centre's
     projection inside the wall's rectangle; contact normal (sphere -> wall) is -n_w,
-    contact point x - n_w (R - overlap/2); both radii in kn, ks are R (PHYSICS.md sec. 3).
+    contact point x - n_w (R - overlap/2); both radii in kn, ks are R (docs/model.md sec. 3).
     The law is row FAMILY_WALL of ``laws`` (Scene.laws). Adds the wall contacts'
     dissipation and the walls' work to the ledger (block order). Returns the largest wall
     overlap / R.
