@@ -119,8 +119,10 @@ def _stage_times(scene, model, n=400) -> dict:
     out = {}
     for threads in (1, 2):
         set_threads(threads)
-        sleeper_contacts(b, sp, scene.mats, scene.params, sc)
-        t = _median_time(lambda: [sleeper_contacts(b, sp, scene.mats, scene.params, sc) for _ in range(n)], 3)
+        sleeper_contacts(b, sp, scene.mats, scene.params, scene.laws, sc)
+        t = _median_time(
+            lambda: [sleeper_contacts(b, sp, scene.mats, scene.params, scene.laws, sc) for _ in range(n)], 3
+        )
         out[f"contacts_{threads}_threads"] = t / n * 1e6
     set_threads(1)
     sleeper_internal(b, model.links, model.loads, 0.0, sc.cforce, sc.ctorque)

@@ -8,8 +8,6 @@ links + contact reactions + prescribed load), then the shared integrator and ``c
 
 import math
 
-import numpy as np
-
 from ._jit import jit
 from .advance import check_step
 from .contact.pairs import pair_forces
@@ -17,7 +15,7 @@ from .contact.sleeper import node_displacement2, sleeper_contact_forces
 from .contact.sphere_totals import sphere_forces
 from .integrate import integrate_bodies, sign
 from .links import gather_range, link_range, load_signal
-from .state import N_FAMILIES, N_LAW, OK, P_DAMPING, P_DT, P_E_LOADS, P_GX, P_GY, P_GZ, REBUILD
+from .state import OK, P_DAMPING, P_DT, P_E_LOADS, P_GX, P_GY, P_GZ, REBUILD
 from .walls import move_walls, sum_wall_forces
 
 
@@ -214,11 +212,8 @@ def coupled_steps(bodies, spheres, pairs, walls, mats, params, laws, links, load
     return status, n, worst, changed
 
 
-def advance_coupled(bodies, spheres, pairs, walls, mats, params, links, loads, sc, clock, step, max_steps, t_end,
-                    laws=None):  # fmt: skip
-    """:func:`coupled_steps` called from Python; ``laws`` is Scene.laws (None: the linear
-    law on every pair family, for callers that predate the law table)."""
-    if laws is None:
-        laws = np.zeros((N_FAMILIES, N_LAW))
+def advance_coupled(bodies, spheres, pairs, walls, mats, params, laws, links, loads, sc, clock, step, max_steps,
+                    t_end):  # fmt: skip
+    """:func:`coupled_steps` called from Python; ``laws`` is Scene.laws (the law of each pair family)."""
     return coupled_steps(bodies, spheres, pairs, walls, mats, params, laws, links, loads, sc, clock, step,
                             max_steps, t_end)  # fmt: skip

@@ -226,7 +226,7 @@ class Scene:
     # a fixed dt above the stable limit has been warned about (once per scene; not saved)
     dt_warned: bool = False
     # (N_FAMILIES, N_LAW) contact law of each pair family (dem.contact.law); zeros = linear.
-    # Not yet written to checkpoints: a resumed run gets the linear law (the only one in use).
+    # Saved in checkpoints; files written before it load with the linear law.
     laws: np.ndarray = field(default_factory=lambda: np.zeros((N_FAMILIES, N_LAW)))
 
     @property

@@ -99,7 +99,7 @@ def load_checkpoint(path: Path):
             params=_padded_params(f[S.SCENE]["params"][()]),
         )
         for name in S.SCENE_ARRAYS[2:]:
-            if name in f[S.SCENE]:  # files written before peak_overlap keep its default
+            if name in f[S.SCENE]:  # files written before peak_overlap or laws keep the default (linear)
                 setattr(scene, name, np.ascontiguousarray(f[S.SCENE][name][()]))
         rng = f[S.META].attrs[S.RNG_ATTR]
         extra = {g: {n: f[S.EXTRA][g][n][()] for n in f[S.EXTRA][g]} for g in f[S.EXTRA]}

@@ -5,7 +5,8 @@ Checkpoint file (``checkpoint.h5``, written to a temporary file and renamed):
     /config              attr JSON_ATTR: the resolved RunConfig
     /meta                attrs: PHASE_ATTR, STAGE_ATTR, RNG_ATTR (json), EXTRA_ATTR (json)
     /state/bodies/<field>, /state/spheres/<field>, /state/walls/<field>, /state/pairs/<field>
-    /state/scene/<name>  for SCENE_ARRAYS (mats, params, clock, step, dt_info, rebuilds)
+    /state/scene/<name>  for SCENE_ARRAYS (mats, params, clock, step, dt_info, rebuilds, peak_overlap,
+                         laws: the contact law of each pair family)
     /state/extra/<group>/<name>   subsystem state (e.g. the sleeper) saved by its owner
 
 Result file (``result.h5``, appended while a phase runs):
@@ -36,7 +37,7 @@ WALLS = "state/walls"
 PAIRS = "state/pairs"
 SCENE = "state/scene"
 EXTRA = "state/extra"
-SCENE_ARRAYS = ("mats", "params", "clock", "step", "dt_info", "rebuilds", "peak_overlap")
+SCENE_ARRAYS = ("mats", "params", "clock", "step", "dt_info", "rebuilds", "peak_overlap", "laws")
 
 SERIES = "series"
 SAMPLES = "samples"

@@ -293,7 +293,7 @@ def run_coupled(scene: Scene, model: SleeperModel, duration=None, steps=None, ch
 
     def advance(sc, n, t_end):
         status, done, worst, _ = advance_coupled(
-            sc.bodies, sc.spheres, sc.pairs, sc.walls, sc.mats, sc.params, model.links, model.loads,
+            sc.bodies, sc.spheres, sc.pairs, sc.walls, sc.mats, sc.params, sc.laws, model.links, model.loads,
             model.contacts, sc.clock, sc.step, n, t_end,
         )  # fmt: skip
         return status, done, worst

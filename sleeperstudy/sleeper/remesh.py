@@ -101,5 +101,5 @@ def remesh_sleeper(scene, old: SleeperModel, mesh: SleeperMesh, rho: float, E: f
     rebuild_coupled(scene, model)
     params = scene.params.copy()
     params[P_DT] = 0.0
-    sleeper_contacts(scene.bodies, scene.spheres, scene.mats, params, model.contacts)
+    sleeper_contacts(scene.bodies, scene.spheres, scene.mats, params, scene.laws, model.contacts)
     return model

@@ -11,6 +11,7 @@ double (the linear law with kn and ks times a factor, dem.contact.scaled).
 
 import math
 
+import h5py
 import numba
 import numpy as np
 import pytest
@@ -20,7 +21,6 @@ from sleeperstudy.dem.contact import law
 from sleeperstudy.io.checkpoint import load_checkpoint, save_checkpoint
 from sleeperstudy.scene import energy, engine
 from sleeperstudy.scene.assemble import box_walls, make_bodies, make_spheres, make_walls
-from sleeperstudy.sleeper import model as sleeper_model
 from sleeperstudy.sleeper.mesh import prism_mesh
 from sleeperstudy.sleeper.model import add_sleeper, run_coupled
 
@@ -79,23 +79,8 @@ def _box_with_sleeper(laws):
     return scene, model
 
 
-@pytest.fixture
-def laws_in_the_coupled_step(monkeypatch):
-    """Run the coupled step with the scene's law table (sleeper.model calls advance_coupled
-    without one, which means the linear law)."""
-    plain = sleeper_model.advance_coupled
-    current = {}
-
-    def with_laws(*args):
-        return plain(*args, laws=current["laws"])
-
-    monkeypatch.setattr(sleeper_model, "advance_coupled", with_laws)
-    return current
-
-
-def _run(laws, current, steps):
+def _run(laws, steps):
     scene, model = _box_with_sleeper(laws)
-    current["laws"] = scene.laws
     numba.set_num_threads(1)
     try:
         run_coupled(scene, model, steps=500, chunk=500)  # contacts evaluated before the balance starts
@@ -117,9 +102,9 @@ def _arrays(scene, model):
     return out | {"params": scene.params, "clock": scene.clock, "dt_info": scene.dt_info}
 
 
-def test_scaled_law_with_factor_1_gives_arrays_identical_to_the_linear_law(laws_in_the_coupled_step):
-    a = _run(law.law_table(), laws_in_the_coupled_step, 4000)
-    b = _run(_scaled_everywhere(1.0), laws_in_the_coupled_step, 4000)
+def test_scaled_law_with_factor_1_gives_arrays_identical_to_the_linear_law():
+    a = _run(law.law_table(), 4000)
+    b = _run(_scaled_everywhere(1.0), 4000)
     assert b[1].contact_count > 0 and int(b[0].pairs.start[-1]) > 0
     assert np.count_nonzero(b[0].walls.sphere_force) > 0
     x, y = _arrays(*a[:2]), _arrays(*b[:2])
@@ -127,11 +112,11 @@ def test_scaled_law_with_factor_1_gives_arrays_identical_to_the_linear_law(laws_
         assert np.array_equal(x[k], y[k]), k
 
 
-def test_box_with_sleeper_closes_its_energy_balance_with_the_test_double_on_every_family(laws_in_the_coupled_step):
+def test_box_with_sleeper_closes_its_energy_balance_with_the_test_double_on_every_family():
     """Factor 2 on ballast-ballast, ballast-box and ballast-sleeper: the balance closes within
     1 % of the largest term, as the linear law's does; the stiffer contacts shorten dt."""
-    scene_l, model_l, lin = _run(law.law_table(), laws_in_the_coupled_step, 4000)
-    scene_s, model_s, sca = _run(_scaled_everywhere(2.0), laws_in_the_coupled_step, 4000)
+    scene_l, model_l, lin = _run(law.law_table(), 4000)
+    scene_s, model_s, sca = _run(_scaled_everywhere(2.0), 4000)
     for b in (lin, sca):
         assert b["scale"] > 0.0 and b["slip"] >= 0.0 and b["damping"] > 0.0
         assert abs(b["relative_error"]) < 0.01, b
@@ -142,10 +127,15 @@ def test_box_with_sleeper_closes_its_energy_balance_with_the_test_double_on_ever
     assert kn_ratio == pytest.approx(2.0, rel=1e-12)
 
 
-def test_a_checkpoint_loads_with_the_linear_law(tmp_path):
-    """The law table is not in checkpoint files yet (those written before it, and now): a
-    loaded scene has the default, the linear law on every family."""
+def test_a_checkpoint_carries_the_law_table_and_an_older_one_loads_as_linear(tmp_path):
+    """The law table is saved with the scene (a resumed run keeps its law); a checkpoint written
+    before the table existed (no ``laws`` dataset) loads with the linear law on every family."""
     scene = spheres_scene([[0, 0, 0.05]], R, [(E, 0.3, 0.5, RHO)])
+    scene.laws = _scaled_everywhere(3.0)
     save_checkpoint(tmp_path / "c.h5", scene, "{}", "test", "mid")
     loaded, _ = load_checkpoint(tmp_path / "c.h5")
-    assert np.array_equal(loaded.laws, law.law_table())
+    assert np.array_equal(loaded.laws, scene.laws)
+    with h5py.File(tmp_path / "c.h5", "a") as f:
+        del f["state/scene/laws"]
+    older, _ = load_checkpoint(tmp_path / "c.h5")
+    assert np.array_equal(older.laws, law.law_table())

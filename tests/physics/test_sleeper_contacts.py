@@ -49,7 +49,7 @@ def _probe(scene, model, centres, vel=None, rebuild=True):
         model.contacts = rebuild_candidates(scene.bodies, scene.spheres, model.contacts, 0.01)
     scene.spheres.force[:] = 0.0
     scene.spheres.torque[:] = 0.0
-    sleeper_contacts(scene.bodies, scene.spheres, scene.mats, scene.params, model.contacts)
+    sleeper_contacts(scene.bodies, scene.spheres, scene.mats, scene.params, scene.laws, model.contacts)
     return scene.spheres.force.copy()
 
 

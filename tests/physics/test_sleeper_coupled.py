@@ -64,7 +64,7 @@ def test_element_and_node_order_do_not_change_results():
         if tiny:  # capacity growth on the way
             model.contacts = empty_contacts_like(model.contacts, 4, 8)
         model.contacts = rebuild_candidates(scene.bodies, scene.spheres, model.contacts, 0.002)
-        sleeper_contacts(scene.bodies, scene.spheres, scene.mats, scene.params, model.contacts)
+        sleeper_contacts(scene.bodies, scene.spheres, scene.mats, scene.params, scene.laws, model.contacts)
         out.append((scene.spheres.force.copy(), model.contacts.cforce.copy(), model.contact_count))
     assert out[0][2] == out[1][2] == out[2][2] > 30
     scale = np.abs(out[0][0]).max()

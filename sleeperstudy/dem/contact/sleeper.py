@@ -342,11 +342,8 @@ def sleeper_contact_forces(bodies, spheres, mats, params, sc, laws):
     return worst
 
 
-def sleeper_contacts(bodies, spheres, mats, params, sc, laws=None):
-    """:func:`sleeper_contact_forces` called from Python; ``laws`` is Scene.laws (None: the
-    linear law, for callers that predate the law table)."""
-    if laws is None:
-        laws = np.zeros((N_FAMILIES, N_LAW))
+def sleeper_contacts(bodies, spheres, mats, params, laws, sc):
+    """:func:`sleeper_contact_forces` called from Python; ``laws`` is Scene.laws (the law of each pair family)."""
     return sleeper_contact_forces(bodies, spheres, mats, params, sc, laws)
 
 
