@@ -82,7 +82,10 @@ def run_command(
     ] = None,
     json: JsonOpt = False,
 ) -> None:
-    """Run a study: expand it into bed -> placement -> load runs, skip finished ones, resume interrupted ones."""
+    """Run a study: expand it into bed -> placement -> load runs, skip finished ones, resume interrupted ones.
+
+    Most of its length is the Typer option declarations.
+    """
     from ..study.executors import ExecutorError, plan, run_dask, run_local
     from ..study.progress import Reporter
     from ..study.store import RunStore

@@ -174,6 +174,9 @@ def run_convergence(
     when anything is to run, compile every kernel first (:func:`warm_up`) so that no wall time
     includes compilation. Writes ``convergence-<id>.json`` and ``.nc`` into the store; returns
     the table.
+
+    Long because it is the one sequence of the command: plan, run, floor, judge, recommend,
+    write; each step calls out.
     """
     from ..study.store import RunStore
 

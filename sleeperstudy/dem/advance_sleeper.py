@@ -30,6 +30,8 @@ def integrate_nodes(bodies, params):
     sec. 6 (\"Integration\")). Body-frame angmom is kept consistent with
     dem.integrate, so a state can move between the two integrators.
     Returns (max speed, any non-finite).
+
+    Fused on purpose: one pass over the nodes per step.
     """
     # unpack once: array fields read through a namedtuple inside a loop are reloaded every time
     b_angmom = bodies.angmom

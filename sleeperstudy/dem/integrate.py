@@ -58,7 +58,11 @@ def _rotor_step(q0, q1, q2, q3, L0, L1, L2, I0, I1, I2, axis, h):
 @jit
 def _integrate_block(lo, hi, bodies, spheres, dt, lam, g0, g1, g2):
     """Bodies lo .. hi-1; returns (their spheres' max displacement^2, max speed, non-finite,
-    energy removed by local damping this step [J])."""
+    energy removed by local damping this step [J]).
+
+    Fused on purpose (translation, damping, rotation and sphere placement of a body in one pass
+    over its data, no temporaries): one kernel per block of bodies.
+    """
     pos = bodies.pos
     vel = bodies.vel
     quat = bodies.quat

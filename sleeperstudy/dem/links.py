@@ -197,7 +197,11 @@ def _link_block(c, bodies, links):
 
 @jit
 def link_range(lo, hi, bodies, links):
-    """Forces of links lo .. hi-1 (per-link storage); returns how many changed state."""
+    """Forces of links lo .. hi-1 (per-link storage); returns how many changed state.
+
+    Fused on purpose: the relative motion, the four beam springs, breakage and the node forces
+    of a link in one pass, with the record unpacked once.
+    """
     # unpack once: array fields read through a namedtuple inside a loop are reloaded every time
     b_pos = bodies.pos
     b_quat = bodies.quat

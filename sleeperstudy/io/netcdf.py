@@ -138,6 +138,8 @@ def build_dataset(
         ``read(run_dir) -> dict`` (default :func:`sleeperstudy.io.results.read_results`).
     study : Study, optional
         For the global attributes.
+
+    Long because each variable's dims, units and long name are spelled where it is assembled.
     """
     if read is None:
         read = read_results

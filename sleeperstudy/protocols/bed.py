@@ -93,25 +93,36 @@ def _columns(cfg):
     return cols
 
 
-def stages_for(cfg: RunConfig):
-    chunk = cfg.numerics.chunk_steps
-    r = cfg.rainfall
+def _plate_controller(cfg: RunConfig):
+    """The plate's between-chunk control: down until the stress limit, up to the start height,
+    ``compaction.cycles`` times; free travel at free_speed while nothing is near the plate."""
     c = cfg.compaction
 
-    def rainfall(job: Job, ctl):
-        rng = np.random.default_rng(cfg.seed)
-        job.scene = build_rainfall(cfg, rng)
-        job.rng_state = rng.bit_generator.state
-        job.record(**_columns(cfg)(job.scene))
+    def control(s, ctl):
+        z = float(s.walls.pos[WALL_PLATE, 2])
+        stress = _plate_stress(s, cfg)
+        if ctl["down"] and stress >= c.plate_stress:
+            ctl["peak"].append([s.time, z, stress])
+            ctl["down"] = False
+        elif not ctl["down"] and z >= ctl["z_start"]:
+            ctl["cycle"] += 1
+            if ctl["cycle"] >= c.cycles:
+                return True
+            ctl["down"] = True
+        # free travel: nothing within free_margin and no force on the plate
+        free = stress == 0.0 and z - float((s.spheres.pos[:, 2] + s.spheres.radius).max()) > c.free_margin
+        speed = (c.free_speed if free else c.plate_speed) * (-1.0 if ctl["down"] else 1.0)
+        if speed != float(s.walls.par[WALL_PLATE, W_VEL + 2]):
+            _move_plate(s, z, speed)
+        return False
 
-    def settle(job: Job, ctl):
-        ctl["warmup"] = ctl.get("warmup", 0.05)
+    return control
 
-        def settled(s):
-            return s.time > ctl["warmup"] and _kinetic_per_clump(s) < r.settle_ke_per_clump
 
-        job.advance(ctl, duration=r.settle_max_time, until=settled, chunk=chunk, columns=_columns(cfg))
-        ctl["settled_ke_per_clump"] = _kinetic_per_clump(job.scene)
+def _vibration_stage(cfg: RunConfig):
+    """Floor bursts (whole periods of a sinusoid), each followed by a relaxation."""
+    chunk = cfg.numerics.chunk_steps
+    r = cfg.rainfall
 
     def vibration(job: Job, ctl):
         period = 1.0 / r.vib_frequency
@@ -136,14 +147,14 @@ def stages_for(cfg: RunConfig):
             steps += [start_burst, run_burst, relax]
         substeps(ctl, steps)
 
-    def material(job: Job, ctl):
-        def update():
-            set_material(job.scene, BALLAST, E=cfg.ballast.E, mu=cfg.ballast.mu)
+    return vibration
 
-        def relax():
-            job.advance(ctl, duration=c.relax_material, chunk=chunk, columns=_columns(cfg), after_edit=True)
 
-        substeps(ctl, [update, relax])
+def _compaction_stage(cfg: RunConfig):
+    """One compaction round: the plate is inserted above the bed, cycled between the stress
+    limit and its start height ``compaction.cycles`` times, then withdrawn."""
+    chunk = cfg.numerics.chunk_steps
+    c = cfg.compaction
 
     def compaction(job: Job, ctl):
         sc = job.scene
@@ -168,23 +179,7 @@ def stages_for(cfg: RunConfig):
                 10, min(chunk, int(2e-5 / (c.plate_speed * dt)), int(c.free_margin / (4 * c.free_speed * dt)))
             )
 
-            def control(s, ctl):
-                z = float(s.walls.pos[WALL_PLATE, 2])
-                stress = _plate_stress(s, cfg)
-                if ctl["down"] and stress >= c.plate_stress:
-                    ctl["peak"].append([s.time, z, stress])
-                    ctl["down"] = False
-                elif not ctl["down"] and z >= ctl["z_start"]:
-                    ctl["cycle"] += 1
-                    if ctl["cycle"] >= c.cycles:
-                        return True
-                    ctl["down"] = True
-                # free travel: nothing within free_margin and no force on the plate
-                free = stress == 0.0 and z - float((s.spheres.pos[:, 2] + s.spheres.radius).max()) > c.free_margin
-                speed = (c.free_speed if free else c.plate_speed) * (-1.0 if ctl["down"] else 1.0)
-                if speed != float(s.walls.par[WALL_PLATE, W_VEL + 2]):
-                    _move_plate(s, z, speed)
-                return False
+            control = _plate_controller(cfg)
 
             job.advance(
                 ctl, duration=1e9, chunk=step_chunk, on_chunk=control, columns=_columns(cfg), sample_every=0.005
@@ -195,6 +190,42 @@ def stages_for(cfg: RunConfig):
             w.mode[WALL_PLATE] = WALL_FIXED
 
         substeps(ctl, [insert, cycles, withdraw])
+
+    return compaction
+
+
+def stages_for(cfg: RunConfig):
+    chunk = cfg.numerics.chunk_steps
+    r = cfg.rainfall
+    c = cfg.compaction
+
+    def rainfall(job: Job, ctl):
+        rng = np.random.default_rng(cfg.seed)
+        job.scene = build_rainfall(cfg, rng)
+        job.rng_state = rng.bit_generator.state
+        job.record(**_columns(cfg)(job.scene))
+
+    def settle(job: Job, ctl):
+        ctl["warmup"] = ctl.get("warmup", 0.05)
+
+        def settled(s):
+            return s.time > ctl["warmup"] and _kinetic_per_clump(s) < r.settle_ke_per_clump
+
+        job.advance(ctl, duration=r.settle_max_time, until=settled, chunk=chunk, columns=_columns(cfg))
+        ctl["settled_ke_per_clump"] = _kinetic_per_clump(job.scene)
+
+    vibration = _vibration_stage(cfg)
+
+    def material(job: Job, ctl):
+        def update():
+            set_material(job.scene, BALLAST, E=cfg.ballast.E, mu=cfg.ballast.mu)
+
+        def relax():
+            job.advance(ctl, duration=c.relax_material, chunk=chunk, columns=_columns(cfg), after_edit=True)
+
+        substeps(ctl, [update, relax])
+
+    compaction = _compaction_stage(cfg)
 
     def relax_then(duration):
         def stage(job: Job, ctl):

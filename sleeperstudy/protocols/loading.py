@@ -57,7 +57,10 @@ def cyclic_load(
     cfg: RunConfig, run_dir: Path, placed_dir: Path, progress=None, checkpoint_every: float = 300.0
 ) -> dict:
     """F(t) = F_min + F_a (1 - cos 2 pi f (t - t0)) on both railheads for ``loading.cycles``
-    cycles; samples at every minimum t0 + k/f and maximum t0 + (k + 1/2)/f."""
+    cycles; samples at every minimum t0 + k/f and maximum t0 + (k + 1/2)/f.
+
+    Long because the stage list of the load phase is written out in order, as its docstring reads.
+    """
     ld = cfg.loading
     slot = SleeperSlot()
     job, resumed = open_phase(cfg, run_dir, "load", slot.hooks(), progress, checkpoint_every)

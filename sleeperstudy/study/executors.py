@@ -110,6 +110,9 @@ def run_local(
 
     ``workers == 1`` runs in this process (no pool); otherwise a ``spawn`` process pool
     (fresh interpreters: numba's threading layer is never forked).
+
+    Long because the pool loop keeps its bookkeeping (ready set, futures, interrupts) in one
+    place that reads top to bottom.
     """
     reporter = reporter or NullReporter()
     cores = cores or available_cores()

@@ -17,7 +17,11 @@ from .law import released_energy, respond
 @jit
 def _pair_block(lo, hi, bodies, spheres, pairs, mats, dt, xi, model, law):
     """Rows lo .. hi-1 of the Verlet list with contact law ``model`` and its record ``law``
-    (dem.contact.law); returns (largest overlap ratio, slip work, viscous work) [-, J, J]."""
+    (dem.contact.law); returns (largest overlap ratio, slip work, viscous work) [-, J, J].
+
+    Fused on purpose: geometry, the law's response and the ledger of a pair in one pass over the
+    Verlet rows.
+    """
     pos = spheres.pos
     radius = spheres.radius
     sbody = spheres.body

@@ -158,7 +158,11 @@ def _contact_forces(bodies, spheres, sc, ci, s, nsel, sel, slot_of, x0, x1, x2, 
     """Step 5: the law's force for each selected contact of candidate ci (sphere s) in its
     slot, added to the sphere; the reaction, its moment about the skeleton point, the nodes
     and weights that share them, the point, overlap and kn go to the c_* rows. Returns the
-    running (largest overlap / r, slip work, viscous work)."""
+    running (largest overlap / r, slip work, viscous work).
+
+    Fused on purpose: each contact's force, reaction and node shares in one pass, as the slot's
+    data is in cache.
+    """
     pos = bodies.pos
     b = spheres.body[s]
     X0, X1, X2 = pos[b, 0], pos[b, 1], pos[b, 2]

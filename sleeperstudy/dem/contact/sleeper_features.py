@@ -46,7 +46,11 @@ def _has(table, f, v):
 def closest_features(sc, ci, pos, x0, x1, x2, reach):
     """Step 1: the closest point of each candidate facet of candidate ci to x, with its
     feature (face, edge in the edge's own parametrisation, or node), weights and nodes,
-    for those nearer than ``reach``; returns how many (at most MAXF, overflow counted)."""
+    for those nearer than ``reach``; returns how many (at most MAXF, overflow counted).
+
+    Fused on purpose: the face, edge and node cases of one facet share the projections computed
+    first.
+    """
     m = 0
     for q in range(sc.cand_start[ci], sc.cand_start[ci + 1]):
         f = sc.cand_facet[q]
