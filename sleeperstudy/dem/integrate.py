@@ -175,7 +175,6 @@ def _integrate_block(lo, hi, bodies, spheres, dt, lam, g0, g1, g2):
     return disp2_max, speed_max, bad, damp
 
 
-
 def _integrate_bodies(bodies, spheres, params):
     """Advance every body one step; slave its spheres; return (max displacement^2 since
     the last rebuild, max speed, any non-finite).

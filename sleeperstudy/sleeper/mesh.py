@@ -24,7 +24,6 @@ from ..errors import SleeperstudyError
 THESIS = Sleeper()  # prism_mesh's defaults: config/models.py's thesis sleeper
 
 
-
 class MeshError(SleeperstudyError, ValueError):
     """A sleeper mesh that cannot be used; the message names the offending items."""
 

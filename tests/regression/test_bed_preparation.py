@@ -1,6 +1,5 @@
 """Bed preparation (issue 3) on a tiny box: determinism, accounting, resume, statistics."""
 
-
 import numpy as np
 import pytest
 from phase_configs import tiny_config
