@@ -13,6 +13,16 @@ from pathlib import Path
 import numba
 
 
+def source_digest(root: Path) -> str:
+    """16 hex digits of the sha256 over every ``*.py`` below ``root`` (subpackages too: a
+    callee may live in any of them), names and contents, in a fixed order."""
+    digest = hashlib.sha256()
+    for f in sorted(root.rglob("*.py")):
+        digest.update(f.relative_to(root).as_posix().encode())
+        digest.update(f.read_bytes())
+    return digest.hexdigest()[:16]
+
+
 def _source_keyed_cache_dir() -> None:
     """Point numba's on-disk cache at a folder keyed by the hash of every kernel source.
 
@@ -22,13 +32,8 @@ def _source_keyed_cache_dir() -> None:
     """
     if os.environ.get("NUMBA_CACHE_DIR"):
         return
-    here = Path(__file__).resolve().parent
-    digest = hashlib.sha256()
-    for f in sorted(here.rglob("*.py")):  # subpackages too: a callee may live in any of them
-        digest.update(f.relative_to(here).as_posix().encode())
-        digest.update(f.read_bytes())
     base = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "sleeperstudy" / "numba"
-    target = base / digest.hexdigest()[:16]
+    target = base / source_digest(Path(__file__).resolve().parent)
     try:
         target.mkdir(parents=True, exist_ok=True)
     except OSError:

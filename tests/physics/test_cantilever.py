@@ -22,7 +22,7 @@ EI_REAL = 13.82e9 * 0.26 * 0.16**3 / 12.0
 TIP_EB = 2500.0 * 7.8**3 / (3.0 * EI_REAL)
 
 
-def test_reference_value():
+def test_euler_bernoulli_tip_is_0p3224_m_and_analytic_modulus_423p6_gpa():
     assert TIP_EB == pytest.approx(0.3224, abs=1e-4)
     # E_node ~ E_real I_real / (4 pi R^2 (H/2)^2) = 423.6 GPa (docs/model.md sec. 5)
     assert analytic_modulus() == pytest.approx(423.6e9, rel=1e-3)

@@ -217,7 +217,7 @@ def test_fold_continuous_force_no_doubling(fold):
     assert fmag[mid] == pytest.approx(KN * (R_N + R_S - d[mid]), rel=1e-3)
 
 
-def test_wall_like_contact_radius():
+def test_wall_like_contact_uses_the_sphere_radius_for_both_bodies():
     """contact_radius='wall_like': kn from R_s for both bodies (thesis outlook iii)."""
     mesh = plate()
     overlap = 5e-4

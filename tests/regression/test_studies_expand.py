@@ -27,7 +27,7 @@ EXPECTED = {
 
 
 @pytest.mark.parametrize("name", sorted(EXPECTED))
-def test_study_graph_sizes(name):
+def test_each_shipped_study_expands_to_its_expected_run_counts(name):
     graph = build_graph(load_study(STUDIES / f"{name}.toml").expand())
     assert graph.counts() == EXPECTED[name]
 

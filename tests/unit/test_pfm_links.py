@@ -56,7 +56,7 @@ def _node_forces(bodies, links, u):
     return out.ravel()
 
 
-def test_stiffness_formulas():
+def test_link_stiffnesses_are_the_beam_formulas():
     """kn = E pi R^2/L0, ks = 12 E I/L0^3, kr = E I/L0, ktw = G J/L0 (docs/model.md sec. 4)."""
     mesh, bodies, links = _setup()
     E, nu, R = 424e9, 0.167, 0.006
@@ -169,11 +169,14 @@ def test_breakage_and_cohesion_loss():
     assert np.all(links2.force[0] == 0)
 
 
-def test_rotation_vector_and_signals():
+def test_rotation_vector_inverts_the_quaternion():
     for v in ([0.3, -0.2, 0.1], [1e-6, 2e-6, -1e-6], [2.5, 0.1, 0.0]):
         q = _quat_from_rotvec(np.array(v))
         np.testing.assert_allclose(rotation_vector(*q), v, rtol=1e-12, atol=1e-18)
         np.testing.assert_allclose(rotation_vector(*(-q)), v, rtol=1e-12, atol=1e-18)
+
+
+def test_load_signal_ramps_holds_and_cycles():
     sig = np.array([1, 0.0, 5000.0, 0.1, 0.3, 0, 0, 0])
     assert load_signal(0.0, sig) == 0.0 and load_signal(0.2, sig) == pytest.approx(2500.0)
     assert load_signal(1.0, sig) == 5000.0

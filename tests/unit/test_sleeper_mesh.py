@@ -69,7 +69,7 @@ def test_consistent_railhead_share_on_a_station_loads_that_station_only():
 
 
 @pytest.mark.parametrize("stations", [2, 16, 61])
-def test_prism_counts_scale(stations):
+def test_prism_node_link_and_facet_counts_follow_the_station_count(stations):
     m = prism_mesh(stations=stations)
     assert m.n_nodes == 4 * stations
     assert m.n_links == 4 * (stations - 1) * 2 + 4 * stations + 2
@@ -93,7 +93,7 @@ def test_medit_and_msh_import_merge_duplicates(tmp_path):
         assert got.link_lengths().sum() == pytest.approx(m.link_lengths().sum(), rel=1e-9)
 
 
-def test_msh41_import(tmp_path):
+def test_gmsh_41_quadrangle_imports_as_two_triangles_with_five_links(tmp_path):
     text = """$MeshFormat
 4.1 0 8
 $EndMeshFormat

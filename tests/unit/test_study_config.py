@@ -70,7 +70,7 @@ def test_any_field_can_be_swept_by_dotted_path():
     assert [c.ballast.mu for _, c in runs] == [0.3, 0.45, 0.6]
 
 
-def test_thesis_study_points():
+def test_thesis_study_is_beds_1_to_6_at_40kn_plus_bed_1_at_30_and_50kn():
     runs = load_study(STUDIES / "thesis.toml").expand()
     assert sorted((c.seed, c.loading.fmax) for _, c in runs) == sorted(
         [(s, 40e3) for s in range(1, 7)] + [(1, 30e3), (1, 50e3)]

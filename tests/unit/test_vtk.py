@@ -16,7 +16,7 @@ def _arrays(root):
     return {a.get("Name"): np.array(a.text.split(), dtype=float) for a in root.iter("DataArray")}
 
 
-def test_spheres_vtp(tmp_path):
+def test_sphere_vtp_holds_positions_radii_and_fields(tmp_path):
     pos = np.random.default_rng(0).random((5, 3))
     path = write_spheres_vtp(tmp_path / "s.vtp", pos, np.full(5, 0.02), {"velocity": np.ones((5, 3))})
     root = ET.parse(path).getroot()
@@ -41,7 +41,7 @@ def test_surface_vtp_and_bad_indices(tmp_path):
         write_surface_vtp(tmp_path / "x.vtp", pts, [[0, 1, 4]])
 
 
-def test_pvd_lists_times(tmp_path):
+def test_pvd_lists_every_time_in_order(tmp_path):
     root = ET.parse(write_pvd(tmp_path / "a.pvd", [(0.0, "a.vtp", 0), (1.5, "b.vtp", 0)])).getroot()
     sets = root.findall("Collection/DataSet")
     assert [float(d.get("timestep")) for d in sets] == [0.0, 1.5]
