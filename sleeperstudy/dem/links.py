@@ -34,7 +34,7 @@ from collections import namedtuple
 
 import numpy as np
 
-from ._jit import jit, pjit, prange
+from ._jit import jit
 from .quaternion import rotate4
 from .state import (
     N_SIGNAL,
@@ -184,17 +184,6 @@ def rotation_vector(w, x, y, z):
     return f * x, f * y, f * z
 
 
-# Work is handed out in blocks of links with the per-link code inlined: a jit call that
-# receives the namedtuples increfs every array in them, which costs more than a link.
-LINK_BLOCK = 64
-
-
-@jit
-def _link_block(c, bodies, links):
-    """Forces of links c*LINK_BLOCK .. (c+1)*LINK_BLOCK-1; returns how many changed state this step."""
-    return link_range(c * LINK_BLOCK, min((c + 1) * LINK_BLOCK, links.bi.shape[0]), bodies, links)
-
-
 @jit
 def link_range(lo, hi, bodies, links):
     """Forces of links lo .. hi-1 (per-link storage); returns how many changed state.
@@ -303,16 +292,6 @@ def link_range(lo, hi, bodies, links):
         l_torque_j[l, 0] = -mb0 + ms0
         l_torque_j[l, 1] = -mb1 + ms1
         l_torque_j[l, 2] = -mb2 + ms2
-    return changed
-
-
-@pjit
-def link_forces(bodies, links):
-    """Per-link force and torques (per-link storage, no shared writes); returns state changes."""
-    nblocks = (links.bi.shape[0] + LINK_BLOCK - 1) // LINK_BLOCK
-    changed = 0
-    for c in prange(nblocks):
-        changed += _link_block(c, bodies, links)
     return changed
 
 

@@ -12,26 +12,6 @@ def rotate(q, v0, v1, v2):
 
 
 @jit
-def rotate_inverse(q, v0, v1, v2):
-    """Body components of world vector v: q* v q."""
-    return rotate4(q[0], -q[1], -q[2], -q[3], v0, v1, v2)
-
-
-@jit
-def turn_about_body_axis(q, axis, angle):
-    """q <- q * (cos(a/2), sin(a/2) e_axis): rotate the body about its own axis, in place."""
-    c = math.cos(0.5 * angle)
-    s = math.sin(0.5 * angle)
-    w, x, y, z = q[0], q[1], q[2], q[3]
-    if axis == 0:
-        q[0], q[1], q[2], q[3] = w * c - x * s, x * c + w * s, y * c + z * s, z * c - y * s
-    elif axis == 1:
-        q[0], q[1], q[2], q[3] = w * c - y * s, x * c - z * s, y * c + w * s, z * c + x * s
-    else:
-        q[0], q[1], q[2], q[3] = w * c - z * s, x * c + y * s, y * c - x * s, z * c + w * s
-
-
-@jit
 def turned(w, x, y, z, axis, angle):
     """(w, x, y, z) * (cos(a/2), sin(a/2) e_axis) as a tuple (no array views)."""
     c = math.cos(0.5 * angle)

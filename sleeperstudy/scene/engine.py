@@ -233,10 +233,3 @@ def diagnose(scene: Scene) -> Diagnostics:
     return Diagnostics(
         scene.time, int(scene.step[0]), et + er, er, ep + ew, pot, int(cp), int(cw), float(scene.params[P_DT]), vmax
     )
-
-
-def set_damping(scene: Scene, damping: float | None = None, xi: float | None = None) -> None:
-    if damping is not None:
-        scene.params[P_DAMPING] = damping
-    if xi is not None:
-        scene.params[P_XI] = xi

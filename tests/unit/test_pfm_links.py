@@ -3,10 +3,15 @@
 import numpy as np
 import pytest
 
-from sleeperstudy.dem.links import BROKEN, COHESION_LOST, link_forces, load_signal, make_links, rotation_vector
+from sleeperstudy.dem.links import BROKEN, COHESION_LOST, link_range, load_signal, make_links, rotation_vector
 from sleeperstudy.scene.assemble import make_bodies
 from sleeperstudy.sleeper.mesh import node_masses, prism_mesh
 from sleeperstudy.sleeper.stiffness import link_blocks, link_stiffness_values, network_stiffness
+
+
+def link_forces(bodies, links):
+    """Every link's forces, as the coupled step computes them (dem.links.link_range); state changes."""
+    return link_range(0, links.bi.shape[0], bodies, links)
 
 
 def _quat_from_rotvec(v):
