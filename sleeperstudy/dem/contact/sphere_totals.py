@@ -10,6 +10,12 @@ from .law import released_energy, respond
 
 
 @jit
+def _add_force_and_moment(f0, f1, f2, t0, t1, t2, g0, g1, g2, a0, a1, a2):
+    """(f + g, t + a x g): one contact's force g at lever a added to a sphere's totals."""
+    return f0 + g0, f1 + g1, f2 + g2, t0 + (a1 * g2 - a2 * g1), t1 + (a2 * g0 - a0 * g2), t2 + (a0 * g1 - a1 * g0)
+
+
+@jit
 def _gather_pairs(s, X0, X1, X2, start, tstart, tpair, pforce, ppoint, povl):
     """Force and torque about the body centre X of sphere s's pair contacts, rows (where s
     is i) then transpose rows (where s is j, force negated)."""
@@ -32,12 +38,7 @@ def _gather_pairs(s, X0, X1, X2, start, tstart, tpair, pforce, ppoint, povl):
                 a0 = ppoint[p, 0] - X0
                 a1 = ppoint[p, 1] - X1
                 a2 = ppoint[p, 2] - X2
-                f0 += g0
-                f1 += g1
-                f2 += g2
-                t0 += a1 * g2 - a2 * g1
-                t1 += a2 * g0 - a0 * g2
-                t2 += a0 * g1 - a1 * g0
+                f0, f1, f2, t0, t1, t2 = _add_force_and_moment(f0, f1, f2, t0, t1, t2, g0, g1, g2, a0, a1, a2)
     return f0, f1, f2, t0, t1, t2
 
 
@@ -162,12 +163,7 @@ def _sphere_block(lo, hi, bodies, spheres, pairs, walls, mats, dt, xi, model, la
                 continue
             visc += w_visc
             wall_work += w_work
-            f0 += g0
-            f1 += g1
-            f2 += g2
-            t0 += a1 * g2 - a2 * g1
-            t1 += a2 * g0 - a0 * g2
-            t2 += a0 * g1 - a1 * g0
+            f0, f1, f2, t0, t1, t2 = _add_force_and_moment(f0, f1, f2, t0, t1, t2, g0, g1, g2, a0, a1, a2)
             if ratio > worst:
                 worst = ratio
         sforce[s, 0] = f0
