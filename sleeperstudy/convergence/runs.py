@@ -13,11 +13,16 @@ from typing import Any
 from .. import protocols
 from ..config.models import RunConfig
 from ..config.phases import phase_spec
+from ..errors import SleeperstudyError
 from ..io.results import read_results
 from ..report.convergence_metrics import key_outputs
 from ..study.graph import ID_LENGTH, canonical_json, run_id
 from ..study.store import RunStore
 from .plan import SCOPES, ConvergenceError, Level
+
+
+class RunBusyError(SleeperstudyError, RuntimeError):
+    """A run of the store is being computed by another process."""
 
 
 def short_hash(obj: Any) -> str:
@@ -48,7 +53,7 @@ def _ensure(store: RunStore, key: str, spec: dict, run: Callable, log: Callable[
     if state == "done":
         return store.summary(key) or {}
     if state == "running":
-        raise RuntimeError(f"run {key} is running in another process; wait for it or stop it")
+        raise RunBusyError(f"run {key} is running in another process; wait for it or stop it")
     log(f"{key}: running" + (" (resuming)" if state != "pending" else ""))
     return store.run(key, spec, run)
 

@@ -10,6 +10,8 @@ from typing import Any
 
 import numpy as np
 
+from ..errors import ConfigError, ResultsError
+
 # relative errors the budget applies to (name -> what it measures)
 BUDGET = {
     "settlement_rel": "settlement at the last maximum, relative to the reference's",
@@ -70,7 +72,7 @@ def key_outputs(res: dict, bed: dict | None = None) -> dict[str, Any]:
     is_max = np.asarray(res["sample_is_max"]) == 1
     imax, imin = np.flatnonzero(is_max), np.flatnonzero(~is_max)
     if imax.size == 0 or imin.size == 0:
-        raise ValueError("convergence: the load run sampled no maximum or no minimum (is it finished?)")
+        raise ResultsError("convergence: the load run sampled no maximum or no minimum (is it finished?)")
     k, j = int(imax[-1]), int(imin[-1])
     fc, fa = float(res["force_contacts"][k]), float(res["force_applied"][k])
     dz = np.asarray(res["deflection_z"], float)
@@ -158,7 +160,7 @@ def recommend(rows: list[dict], budget: float) -> dict[str, dict]:
     (``within_floor``) or, for a bed knob, within the bed-to-bed noise (``within_noise``);
     the reference always qualifies."""
     if not budget > 0:
-        raise ValueError(f"--budget: {budget} -- must be a relative error > 0 (e.g. 0.05)")
+        raise ConfigError(f"--budget: {budget} -- must be a relative error > 0 (e.g. 0.05)")
     out = {}
     for knob in dict.fromkeys(r["knob"] for r in rows):
         group = [r for r in rows if r["knob"] == knob and r["status"] == "done"]
