@@ -8,6 +8,7 @@ bit-identical restarts rely on a fixed operation order.
 
 import hashlib
 import os
+import types
 from pathlib import Path
 
 import numba
@@ -43,6 +44,31 @@ def _source_keyed_cache_dir() -> None:
 
 _source_keyed_cache_dir()
 
+# numba's own order is tbb, omp, workqueue. Under TBB a parallel region costs milliseconds
+# when the cores are shared (docs/benchmarks.md, "Threading layer"), so TBB comes last here.
+# A user's NUMBA_THREADING_LAYER or NUMBA_THREADING_LAYER_PRIORITY wins.
+THREADING_LAYER_PRIORITY = ["omp", "workqueue", "tbb"]
+
+
+def _prefer_threading_layer() -> None:
+    if os.environ.get("NUMBA_THREADING_LAYER") or os.environ.get("NUMBA_THREADING_LAYER_PRIORITY"):
+        return
+    numba.config.THREADING_LAYER_PRIORITY = list(THREADING_LAYER_PRIORITY)
+
+
+_prefer_threading_layer()
+
+
+def threading_info() -> dict:
+    """The numba threading layer in use (or the one that will be chosen) and the thread count."""
+    try:
+        layer = numba.threading_layer()
+    except ValueError:  # no parallel kernel has run yet
+        layer = numba.config.THREADING_LAYER
+        if layer == "default":
+            layer = "first available of " + ",".join(numba.config.THREADING_LAYER_PRIORITY)
+    return {"threading_layer": layer, "threads": numba.get_num_threads()}
+
 _FLAGS = {"cache": True, "error_model": "numpy", "nogil": True}
 
 prange = numba.prange
@@ -58,11 +84,22 @@ def pjit(fn):
     return numba.njit(parallel=True, **_FLAGS)(fn)
 
 
+def _renamed(fn, suffix: str):
+    """A copy of ``fn`` under the name ``<name><suffix>``: numba's on-disk cache keys an entry by
+    the function's qualified name, line and bytecode but not by its flags, so a parallel and a
+    serial compilation of one function would share (and load) one entry."""
+    code = fn.__code__.replace(co_name=fn.__name__ + suffix, co_qualname=fn.__qualname__ + suffix)
+    twin = types.FunctionType(code, fn.__globals__, code.co_name, fn.__defaults__, fn.__closure__)
+    twin.__doc__ = fn.__doc__
+    return twin
+
+
 def dual(fn):
     """(parallel, serial) compilations of one kernel. Small systems run the serial one:
     a parallel region per stage and step costs more than it saves below a few thousand
-    items, and far more when the cores are shared with other processes."""
-    return pjit(fn), jit(fn)
+    items, and far more when the cores are shared with other processes. The serial twin is
+    compiled (and cached) under its own name, so it never loads the parallel machine code."""
+    return pjit(fn), jit(_renamed(fn, "_serial"))
 
 
 # below this many items a kernel called from Python runs its serial twin (scene.engine's

@@ -10,10 +10,10 @@ import math
 
 from ._jit import jit
 from .advance import check_step
-from .contact.pairs import pair_forces
-from .contact.sleeper import node_displacement2, sleeper_contact_forces
-from .contact.sphere_totals import sphere_forces
-from .integrate import integrate_bodies, sign
+from .contact.pairs import pair_forces, pair_forces_serial
+from .contact.sleeper import node_displacement2, parallel_pays, sleeper_contact_forces, sleeper_contact_forces_serial
+from .contact.sphere_totals import sphere_forces, sphere_forces_serial
+from .integrate import integrate_bodies, integrate_bodies_serial, sign
 from .links import gather_range, link_range, load_signal
 from .state import OK, P_DAMPING, P_DT, P_E_LOADS, P_GX, P_GY, P_GZ, REBUILD
 from .walls import move_walls, sum_wall_forces
@@ -178,10 +178,12 @@ def advance_sleeper_only(bodies, links, loads, cforce, ctorque, params, clock, s
 
 
 @jit
-def coupled_steps(bodies, spheres, pairs, walls, mats, params, laws, links, loads, sc, clock, step, max_steps, t_end):
+def coupled_steps(bodies, spheres, pairs, walls, mats, params, laws, links, loads, sc, clock, step, max_steps, t_end,
+                  parallel):  # fmt: skip
     """Ballast + sleeper. ``sc`` is the SleeperContacts record (dem.contact.sleeper), ``laws``
     the contact law of each pair family (Scene.laws, dem.contact.law).
 
+    parallel: run the parallel stage kernels (else their serial twins; same results).
     Returns (status, steps done, worst overlap ratio, link state changes). REBUILD is returned
     when a sphere or a sleeper node moved more than skin/2 since the last rebuild (then the
     Verlet list and the sleeper candidate list must both be rebuilt).
@@ -193,11 +195,21 @@ def coupled_steps(bodies, spheres, pairs, walls, mats, params, laws, links, load
     changed = 0
     while n < max_steps and clock[0] < t_end - 0.5 * dt:
         move_walls(walls, clock[0])
-        ov = pair_forces(bodies, spheres, pairs, mats, params, laws)
-        ov = max(ov, sphere_forces(bodies, spheres, pairs, walls, mats, params, laws))
-        ov = max(ov, sleeper_contact_forces(bodies, spheres, mats, params, sc, laws))
+        if parallel:
+            ov = pair_forces(bodies, spheres, pairs, mats, params, laws)
+            ov = max(ov, sphere_forces(bodies, spheres, pairs, walls, mats, params, laws))
+        else:
+            ov = pair_forces_serial(bodies, spheres, pairs, mats, params, laws)
+            ov = max(ov, sphere_forces_serial(bodies, spheres, pairs, walls, mats, params, laws))
+        if parallel and parallel_pays(sc):
+            ov = max(ov, sleeper_contact_forces(bodies, spheres, mats, params, sc, laws))
+        else:
+            ov = max(ov, sleeper_contact_forces_serial(bodies, spheres, mats, params, sc, laws))
         changed += sleeper_internal(bodies, links, loads, clock[0], sc.cforce, sc.ctorque)
-        disp2, speed, bad = integrate_bodies(bodies, spheres, params)
+        if parallel:
+            disp2, speed, bad = integrate_bodies(bodies, spheres, params)
+        else:
+            disp2, speed, bad = integrate_bodies_serial(bodies, spheres, params)
         # the loads of this step over the displacement v_new dt (the ledger's load work)
         params[P_E_LOADS] += load_power(bodies, links, loads, clock[0]) * dt
         clock[0] += dt
@@ -215,7 +227,7 @@ def coupled_steps(bodies, spheres, pairs, walls, mats, params, laws, links, load
 
 
 def advance_coupled(bodies, spheres, pairs, walls, mats, params, laws, links, loads, sc, clock, step, max_steps,
-                    t_end):  # fmt: skip
+                    t_end, parallel):  # fmt: skip
     """:func:`coupled_steps` called from Python; ``laws`` is Scene.laws (the law of each pair family)."""
     return coupled_steps(bodies, spheres, pairs, walls, mats, params, laws, links, loads, sc, clock, step,
-                            max_steps, t_end)  # fmt: skip
+                            max_steps, t_end, parallel)  # fmt: skip

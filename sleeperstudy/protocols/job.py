@@ -24,7 +24,7 @@ import numpy as np
 
 from ..config.models import RunConfig
 from ..config.phases import phase_spec
-from ..dem._jit import set_threads
+from ..dem._jit import set_threads, threading_info
 from ..dem.state import DT_CRITICAL, DT_FIXED, DT_LIMITING_BODY, DT_SAFETY, P_DT
 from ..io import schema as S
 from ..io.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
@@ -232,7 +232,7 @@ class Job:
 
     def health(self) -> dict:
         """Numerical health of the phase so far: time step and the body limiting it, energy
-        balance per stage and overall, largest overlap ratio."""
+        balance per stage and overall, largest overlap ratio, numba's threading layer and thread count."""
         sc = self.scene
         stages = {n: energy.balance(d) for n, d in self.stage_energy.items()}
         return dict(
@@ -245,6 +245,7 @@ class Job:
             energy=energy.balance(energy.combine(self.stage_energy.values())),
             energy_error_worst_stage=max((abs(b["relative_error"]) for b in stages.values()), default=0.0),
             energy_stages=stages,
+            **threading_info(),
         )
 
     def run_stages(self, stages) -> None:

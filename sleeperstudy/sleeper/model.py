@@ -33,7 +33,7 @@ from ..dem.state import (
     Bodies,
 )
 from ..scene.assemble import make_bodies
-from ..scene.engine import Scene, rebuild, run
+from ..scene.engine import Scene, rebuild, run, use_parallel
 from .mesh import THESIS, SleeperMesh, node_masses, railhead_shares
 from .stiffness import link_kext
 
@@ -294,7 +294,7 @@ def run_coupled(scene: Scene, model: SleeperModel, duration=None, steps=None, ch
     def advance(sc, n, t_end):
         status, done, worst, _ = advance_coupled(
             sc.bodies, sc.spheres, sc.pairs, sc.walls, sc.mats, sc.params, sc.laws, model.links, model.loads,
-            model.contacts, sc.clock, sc.step, n, t_end,
+            model.contacts, sc.clock, sc.step, n, t_end, use_parallel(sc),
         )  # fmt: skip
         return status, done, worst
 

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..dem._jit import set_threads
+from ..dem._jit import set_threads, threading_info
 from ..dem.state import M_E, M_MU
 from ..io.checkpoint import load_checkpoint, save_checkpoint
 from ..scene import engine
@@ -100,4 +100,5 @@ def run_bench(clumps=9000, steps=2000, thread_counts=(1, 2), bed=None, cache=Non
         res["speedup"] = runs[-1]["sphere_steps_per_s"] / runs[0]["sphere_steps_per_s"]
     res["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     res["numpy"] = np.__version__
+    res.update(threading_info())
     return res

@@ -10,7 +10,8 @@ import numba
 import numpy as np
 import pytest
 
-from sleeperstudy.dem.contact.sleeper import sleeper_contacts
+from sleeperstudy.dem.contact.sleeper import SERIAL_CANDIDATES, sleeper_contacts
+from sleeperstudy.scene import engine
 from sleeperstudy.scene.assemble import box_walls, make_bodies, make_spheres, make_walls
 from sleeperstudy.scene.engine import make_params, new_scene
 from sleeperstudy.sleeper.mesh import _topology, prism_mesh
@@ -88,8 +89,9 @@ def _bed_with_sleeper(load=0.0, gap=0.001):
     return scene, model
 
 
-def test_thread_count_does_not_change_results():
+def test_thread_count_does_not_change_results(monkeypatch):
     """1 vs 2 numba threads: bit-identical state after a coupled run with contacts."""
+    monkeypatch.setattr(engine, "PARALLEL_MIN_SPHERES", 0)  # a small scene: force the parallel kernels
     states = []
     for threads in (1, 2):
         numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
@@ -97,7 +99,7 @@ def test_thread_count_does_not_change_results():
         run_coupled(scene, model, steps=400, chunk=200)
         states.append((scene.bodies.pos.copy(), scene.bodies.vel.copy(), model.contacts.cforce.copy()))
         assert model.contact_count > 0
-        assert model.contacts.n_cand[0] > 16 * 16  # above SERIAL_BLOCKS: the parallel contact path runs
+        assert model.contacts.n_cand[0] > SERIAL_CANDIDATES  # the parallel contact path runs
     numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
     if numba.config.NUMBA_NUM_THREADS < 2:
         pytest.skip("one numba thread only")

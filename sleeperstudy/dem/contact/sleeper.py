@@ -36,9 +36,10 @@ run in candidate (sphere index) order: results do not depend on facet order or t
 
 from collections import namedtuple
 
+import numba
 import numpy as np
 
-from .._jit import jit, pjit, prange
+from .._jit import dual, jit, prange
 
 # external parameter record columns and contact-radius modes: named in dem.state
 from ..state import (  # noqa: E402, F401
@@ -284,7 +285,14 @@ def _candidate_block(blk, bodies, spheres, mats, sc, dt, xi, block, model, law):
 
 
 CAND_BLOCK = 16
-SERIAL_BLOCKS = 16  # up to 256 candidates run serially (same results either way)
+# a resting sleeper has tens of candidates: waking a thread team costs more than them
+SERIAL_CANDIDATES = 256
+
+
+@jit
+def parallel_pays(sc):
+    """Whether this step's candidates are enough for the parallel twin (same results either way)."""
+    return sc.n_cand[0] > SERIAL_CANDIDATES
 
 
 @jit
@@ -313,12 +321,12 @@ def _scatter(sc):
     return count
 
 
-@pjit
-def sleeper_contact_forces(bodies, spheres, mats, params, sc, laws):
+def _sleeper_contact_forces(bodies, spheres, mats, params, sc, laws):
     """All sphere-sleeper contacts of this step with the law of row FAMILY_SLEEPER of
     ``laws`` (Scene.laws); adds to spheres.force/torque (call after sphere_forces), fills
     sc.cforce/ctorque/count, adds the contacts' dissipation to the ledger (block order).
-    Returns the largest overlap / r."""
+    Returns the largest overlap / r. Callers pick the parallel twin only for more than
+    SERIAL_CANDIDATES candidates (:func:`parallel_pays`)."""
     dt = params[P_DT]
     xi = params[P_XI]
     law = laws[FAMILY_SLEEPER]
@@ -326,19 +334,9 @@ def sleeper_contact_forces(bodies, spheres, mats, params, sc, laws):
     nblk = (sc.n_cand[0] + CAND_BLOCK - 1) // CAND_BLOCK
     worst = 0.0
     work = np.zeros((nblk, 2))
-    if nblk <= SERIAL_BLOCKS:
-        # a resting sleeper has tens of candidates: waking a thread team costs more than them
-        for blk in range(nblk):
-            w, work[blk, 0], work[blk, 1] = _candidate_block(
-                blk, bodies, spheres, mats, sc, dt, xi, CAND_BLOCK, model, law
-            )
-            worst = max(worst, w)
-    else:
-        for blk in prange(nblk):
-            w, work[blk, 0], work[blk, 1] = _candidate_block(
-                blk, bodies, spheres, mats, sc, dt, xi, CAND_BLOCK, model, law
-            )
-            worst = max(worst, w)
+    for blk in prange(nblk):
+        w, work[blk, 0], work[blk, 1] = _candidate_block(blk, bodies, spheres, mats, sc, dt, xi, CAND_BLOCK, model, law)
+        worst = max(worst, w)
     for blk in range(nblk):
         params[P_E_SLIP] += work[blk, 0]
         params[P_E_VISC] += work[blk, 1]
@@ -346,9 +344,14 @@ def sleeper_contact_forces(bodies, spheres, mats, params, sc, laws):
     return worst
 
 
+sleeper_contact_forces, sleeper_contact_forces_serial = dual(_sleeper_contact_forces)
+
+
 def sleeper_contacts(bodies, spheres, mats, params, laws, sc):
     """:func:`sleeper_contact_forces` called from Python; ``laws`` is Scene.laws (the law of each pair family)."""
-    return sleeper_contact_forces(bodies, spheres, mats, params, sc, laws)
+    if numba.get_num_threads() > 1 and parallel_pays(sc):
+        return sleeper_contact_forces(bodies, spheres, mats, params, sc, laws)
+    return sleeper_contact_forces_serial(bodies, spheres, mats, params, sc, laws)
 
 
 @jit
