@@ -27,6 +27,7 @@ from sleeperstudy.sleeper.calibrate import cantilever_mesh, dynamic_cantilever, 
 from sleeperstudy.sleeper.mesh import THESIS, prism_mesh, station_nodes
 from sleeperstudy.sleeper.model import CLAMPED, add_sleeper, railhead_loads, run_coupled
 from sleeperstudy.sleeper.standalone import run_sleeper_only, sleeper_only
+from sleeperstudy.tools.bench_loaded import seat_level
 
 
 def _median_time(fn, repeats=5):
@@ -93,23 +94,6 @@ def _synthetic_bed():
     return engine.new_scene(b, s, walls, mats, engine.make_params())
 
 
-def _seat(base, sleeper_mesh, percentile=80.0):
-    """Level the bed under the sleeper's footprint: drop the clumps sticking up above the
-    ``percentile`` of the sphere tops there, so the sleeper rests on many stones at once (as
-    after the thesis's placement) instead of on the few highest ones. Returns the level."""
-    from sleeperstudy.scene.edit import remove_bodies
-
-    sp = base.spheres
-    lo, hi = sleeper_mesh.bounds()
-    foot = (np.abs(sp.pos[:, 0]) < hi[0] + 0.03) & (np.abs(sp.pos[:, 1]) < hi[1] + 0.03)
-    tops = sp.pos[:, 2] + sp.radius
-    level = float(np.percentile(tops[foot & (tops > tops.max() - 0.08)], percentile))
-    high = np.zeros(base.bodies.mass.size, bool)
-    high[sp.body[foot & (tops > level)]] = True
-    remove_bodies(base, high)
-    return level
-
-
 def _stage_times(scene, model, n=400) -> dict:
     """Wall time of the sleeper's own per-step stages on a resting state (not the bed's)."""
     from sleeperstudy.dem.advance_sleeper import sleeper_internal
@@ -144,7 +128,7 @@ def bench_bed(bed_path=None, steps=200, threads=(1, 2), settle=0.012) -> dict:
         base = _synthetic_bed()
         source = "synthetic cubic sphere layer (no bed checkpoint found)"
     mesh = prism_mesh()
-    level = _seat(base, mesh)
+    level = seat_level(base, mesh)
     engine.run(base, steps=20)
     with_sleeper = copy.deepcopy(base)
     model = add_sleeper(with_sleeper, mesh, offset=(0.0, 0.0, level + 0.006 + 0.08 + 2e-4))

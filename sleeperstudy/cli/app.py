@@ -6,6 +6,7 @@ from pathlib import Path
 
 import typer
 
+from ..errors import ConfigError
 from .common import clean_errors, emit
 
 app = typer.Typer(
@@ -51,21 +52,32 @@ def bench(
     bed: Path | None = typer.Option(None, help="use this bed checkpoint instead of building one"),
     cache: Path = typer.Option(Path("runs/bench_bed.h5"), help="where the built bed is kept between runs"),
     skip_compile: bool = typer.Option(False, help="skip the compile-time measurement (two subprocesses)"),
+    spheres: str = typer.Option("", help="comma-separated bed sizes (sphere counts) for a cost-against-size sweep"),
+    loaded: bool = typer.Option(False, help="also time the bed under the thesis sleeper loaded to 40 kN"),
     json_out: bool = JsonOpt,
 ):
     """Sphere-steps per second of a dense settled bed (thesis clumps, E 30 GPa, mu 0.45)."""
     with clean_errors():
         from ..tools.bench import run_bench
 
-        counts = [int(t) for t in threads.split(",") if t.strip()]
-        res = run_bench(
-            clumps=clumps, steps=steps, thread_counts=counts, bed=bed, cache=cache, compile_time=not skip_compile
-        )
+        counts = _int_list("--threads", threads, low=1)
+        sizes = _int_list("--spheres", spheres, low=100)
+        res = run_bench(clumps=clumps, steps=steps, thread_counts=counts, bed=bed, cache=cache,
+                        compile_time=not skip_compile, sizes=sizes, loaded=loaded)  # fmt: skip
         lines = [f"bench: {res['spheres']} spheres, {res['contacts']} contacts, dt {res['dt']:.3g} s"]
-        for r in res["runs"]:
+        for size in res.get("sizes", [dict(spheres=res["spheres"], runs=res.get("runs", []))]):
+            for r in size["runs"]:
+                lines.append(
+                    f"  {size['spheres']} spheres, {r['threads']} thread(s): {r['sphere_steps_per_s']:.3g} "
+                    f"sphere-steps/s ({r['ns_per_sphere_step']:.0f} ns per sphere-step), "
+                    f"{r['rebuilds_per_1000_steps']:.2g} rebuilds / 1000 steps, "
+                    f"{r['contacts_per_sphere']:.2f} contacts / sphere"
+                    + (f", peak {size['peak_rss_mb']:.0f} MB" if "peak_rss_mb" in size else "")
+                )
+        for r in res.get("loaded", {}).get("runs", []):
             lines.append(
-                f"  {r['threads']} thread(s): {r['sphere_steps_per_s']:.3g} sphere-steps/s, "
-                f"{r['us_per_step']:.0f} us/step, {r['steps_per_rebuild']:.1f} steps/rebuild"
+                f"  under load, {r['threads']} thread(s): {r['sphere_steps_per_s']:.3g} sphere-steps/s"
+                + (f" ({r['ratio_to_resting']:.2f} x resting)" if "ratio_to_resting" in r else "")
             )
         if "speedup" in res:
             lines.append(f"  speed-up: {res['speedup']:.2f}x")
@@ -73,6 +85,18 @@ def bench(
             lines.append(f"  compile: {res['compile_first_s']:.1f} s first, {res['compile_cached_s']:.1f} s cached")
         lines.append(f"  peak memory: {res['peak_rss_mb']:.0f} MB")
         emit(res, json_out, "\n".join(lines))
+
+
+def _int_list(option: str, text: str, low: int) -> list[int]:
+    """Comma-separated integers >= ``low`` (one-line error naming the option otherwise)."""
+    try:
+        values = [int(t) for t in text.split(",") if t.strip()]
+    except ValueError:
+        raise ConfigError(f"{option}: {text!r} is not a comma-separated list of integers") from None
+    bad = [v for v in values if v < low]
+    if bad:
+        raise ConfigError(f"{option}: {bad[0]} is below the smallest allowed value {low}")
+    return values
 
 
 def _register_phase_commands() -> None:

@@ -69,6 +69,7 @@ def threading_info() -> dict:
             layer = "first available of " + ",".join(numba.config.THREADING_LAYER_PRIORITY)
     return {"threading_layer": layer, "threads": numba.get_num_threads()}
 
+
 _FLAGS = {"cache": True, "error_model": "numpy", "nogil": True}
 
 prange = numba.prange

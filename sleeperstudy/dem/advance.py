@@ -9,7 +9,7 @@ from .contact.pairs import pair_forces, pair_forces_serial
 from .contact.sphere_totals import sphere_forces, sphere_forces_serial
 from .integrate import integrate_bodies, integrate_bodies_serial
 from .state import NONFINITE, OK, OVERLAP, P_DT, P_MAX_OVERLAP, P_SKIN, P_V_LIMIT, REBUILD, SPEED
-from .walls import move_walls, sum_wall_forces
+from .walls import move_walls, move_walls_checked, sum_wall_forces
 
 
 @jit
@@ -40,7 +40,7 @@ def advance_ballast(bodies, spheres, pairs, walls, mats, params, laws, clock, st
     status = OK
     worst = 0.0
     while n < max_steps and clock[0] < t_end - 0.5 * dt:
-        move_walls(walls, clock[0])
+        move_walls_checked(spheres, walls, clock[0], params[P_SKIN])
         if parallel:
             ov = pair_forces(bodies, spheres, pairs, mats, params, laws)
             ov = max(ov, sphere_forces(bodies, spheres, pairs, walls, mats, params, laws))

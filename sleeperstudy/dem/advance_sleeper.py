@@ -15,8 +15,8 @@ from .contact.sleeper import node_displacement2, parallel_pays, sleeper_contact_
 from .contact.sphere_totals import sphere_forces, sphere_forces_serial
 from .integrate import integrate_bodies, integrate_bodies_serial, sign
 from .links import gather_range, link_range, load_signal
-from .state import OK, P_DAMPING, P_DT, P_E_LOADS, P_GX, P_GY, P_GZ, REBUILD
-from .walls import move_walls, sum_wall_forces
+from .state import OK, P_DAMPING, P_DT, P_E_LOADS, P_GX, P_GY, P_GZ, P_SKIN, REBUILD
+from .walls import move_walls, move_walls_checked, sum_wall_forces
 
 
 @jit
@@ -194,7 +194,7 @@ def coupled_steps(bodies, spheres, pairs, walls, mats, params, laws, links, load
     worst = 0.0
     changed = 0
     while n < max_steps and clock[0] < t_end - 0.5 * dt:
-        move_walls(walls, clock[0])
+        move_walls_checked(spheres, walls, clock[0], params[P_SKIN])
         if parallel:
             ov = pair_forces(bodies, spheres, pairs, mats, params, laws)
             ov = max(ov, sphere_forces(bodies, spheres, pairs, walls, mats, params, laws))

@@ -58,6 +58,8 @@ Walls = namedtuple(
         "hist",  # (ns, nw, 3) [N] shear spring of each sphere-wall contact
         "sphere_force",  # (ns, nw, 3) [N] force of wall w on sphere s this step
         "force",  # (nw, 3) [N] total force of the spheres on each wall
+        "near",  # (ns,) int64 bit w set: wall w may touch sphere s before the next refresh (dem.walls)
+        "ref",  # (nw, 3) [m] wall points when ``near`` was last refreshed
     ],
 )
 
@@ -116,7 +118,11 @@ N_LAW = 8  # record length: room for the Hertz-Mindlin / CDM parameters (docs/mo
 # changes sign when i and j swap
 PAIR_HISTORY = {"fs": True, "force": True, "point": False, "overlap": False}
 # Walls fields indexed by sphere first, (ns, nw, ...)
-WALL_HISTORY = ("hist", "sphere_force")
+WALL_HISTORY = ("hist", "sphere_force", "near")
+# ``near`` of a sphere that was never sorted against the walls: every wall is tested
+ALL_WALLS = -1
+# walls past this index have no bit in ``near`` and are tested for every sphere
+NEAR_BITS = 63
 # ---------------------------------------------------------------------------------------
 
 # advance() status codes

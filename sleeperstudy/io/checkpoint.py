@@ -14,7 +14,7 @@ import h5py
 import numpy as np
 
 from .. import __version__
-from ..dem.state import N_PARAMS, Bodies, Pairs, Scene, Spheres, Walls
+from ..dem.state import ALL_WALLS, N_PARAMS, Bodies, Pairs, Scene, Spheres, Walls
 from ..errors import SleeperstudyError
 from . import schema as S
 
@@ -28,8 +28,19 @@ def _write_tuple(group: h5py.Group, nt) -> None:
         group.create_dataset(name, data=getattr(nt, name))
 
 
-def _read_tuple(group: h5py.Group, cls):
-    return cls(**{name: np.ascontiguousarray(group[name][()]) for name in cls._fields})
+def _read_tuple(group: h5py.Group, cls, defaults=None):
+    """Every field of ``cls`` from ``group``; a field missing there (a file from an older
+    version) comes from ``defaults(fields read)`` when given."""
+    fields = {name: np.ascontiguousarray(group[name][()]) for name in cls._fields if name in group}
+    if defaults is not None and len(fields) < len(cls._fields):
+        fields = defaults(fields) | fields
+    return cls(**fields)
+
+
+def _wall_defaults(fields: dict) -> dict:
+    """Files written before the near-wall lists: every wall tested until the next rebuild."""
+    ns = fields["hist"].shape[0]
+    return dict(near=np.full(ns, ALL_WALLS, np.int64), ref=fields["pos"].copy())
 
 
 def save_checkpoint(path: Path, scene, config_json: str, phase: str, stage: str, rng_state=None, extra=None) -> None:
@@ -93,7 +104,7 @@ def load_checkpoint(path: Path):
         scene = Scene(
             bodies=_read_tuple(f[S.BODIES], Bodies),
             spheres=_read_tuple(f[S.SPHERES], Spheres),
-            walls=_read_tuple(f[S.WALLS], Walls),
+            walls=_read_tuple(f[S.WALLS], Walls, _wall_defaults),
             pairs=_read_tuple(f[S.PAIRS], Pairs),
             mats=f[S.SCENE]["mats"][()],
             params=_padded_params(f[S.SCENE]["params"][()]),

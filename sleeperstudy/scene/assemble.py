@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from ..dem.state import N_WALL_PAR, Bodies, Spheres, Walls
+from ..dem.state import ALL_WALLS, N_WALL_PAR, Bodies, Spheres, Walls
 
 
 def make_bodies(pos, mass, inertia, quat=None, first_sphere=None, blocked=None) -> Bodies:
@@ -91,6 +91,8 @@ def make_walls(specs, ns: int) -> Walls:
         hist=np.zeros((ns, nw, 3)),
         sphere_force=np.zeros((ns, nw, 3)),
         force=np.zeros((nw, 3)),
+        near=np.full(ns, ALL_WALLS, np.int64),
+        ref=p0.copy(),
     )
 
 

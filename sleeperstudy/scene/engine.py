@@ -40,6 +40,7 @@ from ..dem.state import (
     Scene,
     empty_pairs,
 )
+from ..dem.walls import refresh_near_walls
 from ..errors import SleeperstudyError
 
 
@@ -94,6 +95,7 @@ def rebuild(scene: Scene) -> None:
         neighbours.build_transpose(new.start, new.j, new.tstart, new.tpair)
         scene.pairs = new
         sp.ref_pos[:] = sp.pos
+        refresh_near_walls(sp, scene.walls, skin)
     scene.rebuilds[0] += 1
     refresh_dt(scene)
 

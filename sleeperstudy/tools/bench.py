@@ -19,6 +19,8 @@ from ..dem.state import M_E, M_MU
 from ..io.checkpoint import load_checkpoint, save_checkpoint
 from ..scene import engine
 from ..scene.edit import spatial_sort
+from .bench_loaded import seated_sleeper, time_loaded
+from .bench_sizes import bed_of_size
 from .demo import drop_scene
 
 BENCH_E = 30e9
@@ -53,29 +55,28 @@ def _compile_times() -> tuple[float, float]:
     return out[0], out[1]
 
 
-def run_bench(clumps=9000, steps=2000, thread_counts=(1, 2), bed=None, cache=None, compile_time=True) -> dict:
-    res: dict = {"machine": f"{os.cpu_count()} cores", "clumps_requested": clumps}
-    if compile_time:
-        res["compile_first_s"], res["compile_cached_s"] = _compile_times()
-    t0 = time.time()
+def _load_or_build(clumps: int, bed, cache) -> engine.Scene:
+    """The bench bed: ``bed`` if given, else the cached one if it has ``clumps``, else built."""
     if bed is not None:
-        base, _ = load_checkpoint(bed)
-    elif cache is not None and Path(cache).exists():
+        return load_checkpoint(bed)[0]
+    if cache is not None and Path(cache).exists():
         base, meta = load_checkpoint(cache)
-        if json.loads(meta["config_json"]).get("clumps") != clumps:
-            base = None
-    else:
-        base = None
-    if base is None:
-        base = build_bench_bed(clumps)
-        if cache is not None:
-            save_checkpoint(cache, base, json.dumps({"clumps": clumps}), "bench", "bed")
-    res["bed_build_s"] = time.time() - t0
-    spatial_sort(base)
-    d = engine.diagnose(base)
+        if json.loads(meta["config_json"]).get("clumps") == clumps:
+            return base
+    base = build_bench_bed(clumps)
+    if cache is not None:
+        save_checkpoint(cache, base, json.dumps({"clumps": clumps}), "bench", "bed")
+    return base
+
+
+def _peak_rss_mb() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
+def time_steps(base: engine.Scene, steps: int, thread_counts) -> list[dict]:
+    """Sphere-steps per second of ``steps`` steps of copies of ``base`` on each thread count,
+    with the rebuilds on the way and the pairs listed and in contact per sphere."""
     ns = int(base.spheres.radius.size)
-    res.update(spheres=ns, contacts=d.contacts_sphere + d.contacts_wall, dt=d.dt,
-               bed_height=float(base.spheres.pos[:, 2].max()), kinetic_energy=d.kinetic)  # fmt: skip
     runs = []
     for n in thread_counts:
         set_threads(n)
@@ -86,19 +87,63 @@ def run_bench(clumps=9000, steps=2000, thread_counts=(1, 2), bed=None, cache=Non
         engine.run(scene, steps=steps, chunk=steps)
         wall = time.perf_counter() - t
         nreb = int(scene.rebuilds[0]) - r0
+        d = engine.diagnose(scene)
         runs.append(
             dict(
                 threads=n,
                 sphere_steps_per_s=steps * ns / wall,
+                sphere_steps_per_s_per_thread=steps * ns / wall / n,
+                ns_per_sphere_step=1e9 * wall / (steps * ns),
                 us_per_step=1e6 * wall / steps,
-                steps_per_rebuild=steps / max(nreb, 1),
                 rebuilds=nreb,
+                rebuilds_per_1000_steps=1000.0 * nreb / steps,
+                listed_pairs_per_sphere=int(scene.pairs.start[-1]) / ns,
+                contacts_per_sphere=(d.contacts_sphere + d.contacts_wall) / ns,
             )
         )
-    res["runs"] = runs
-    if len(runs) >= 2:
-        res["speedup"] = runs[-1]["sphere_steps_per_s"] / runs[0]["sphere_steps_per_s"]
-    res["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+    set_threads(None)
+    return runs
+
+
+def run_bench(clumps=9000, steps=2000, thread_counts=(1, 2), bed=None, cache=None, compile_time=True,
+              sizes=(), loaded=False) -> dict:  # fmt: skip
+    """``sleeperstudy bench``: the bench bed's step rate per thread count; with ``sizes`` the
+    same for beds of those sphere counts cut from or tiled with it (tools.bench_sizes),
+    smallest first so that each size's peak memory is the process's peak after it; with
+    ``loaded`` also the bed under the thesis sleeper with its load rising to 40 kN
+    (tools.bench_loaded), as a ratio to the resting bed."""
+    res: dict = {"machine": f"{os.cpu_count()} cores", "clumps_requested": clumps}
+    if compile_time:
+        res["compile_first_s"], res["compile_cached_s"] = _compile_times()
+    t0 = time.time()
+    base = _load_or_build(clumps, bed, cache)
+    res["bed_build_s"] = time.time() - t0
+    spatial_sort(base)
+    d = engine.diagnose(base)
+    ns = int(base.spheres.radius.size)
+    res.update(spheres=ns, contacts=d.contacts_sphere + d.contacts_wall, dt=d.dt,
+               bed_height=float(base.spheres.pos[:, 2].max()), kinetic_energy=d.kinetic)  # fmt: skip
+    if sizes:
+        res["sizes"] = []
+        for n in sorted(sizes):
+            scene = bed_of_size(copy.deepcopy(base), n)
+            spatial_sort(scene)
+            row = dict(spheres=int(scene.spheres.radius.size), runs=time_steps(scene, steps, thread_counts))
+            del scene
+            row["peak_rss_mb"] = _peak_rss_mb()
+            res["sizes"].append(row)
+    else:
+        res["runs"] = time_steps(base, steps, thread_counts)
+        if len(res["runs"]) >= 2:
+            res["speedup"] = res["runs"][-1]["sphere_steps_per_s"] / res["runs"][0]["sphere_steps_per_s"]
+    if loaded:
+        scene, model = seated_sleeper(base)
+        runs = time_loaded(scene, model, steps, thread_counts)
+        res["loaded"] = dict(spheres=int(scene.spheres.radius.size), runs=runs)
+        if "runs" in res:
+            for lo, rest in zip(res["loaded"]["runs"], res["runs"]):
+                lo["ratio_to_resting"] = lo["sphere_steps_per_s"] / rest["sphere_steps_per_s"]
+    res["peak_rss_mb"] = _peak_rss_mb()
     res["numpy"] = np.__version__
     res.update(threading_info())
     return res

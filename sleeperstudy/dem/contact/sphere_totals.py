@@ -5,7 +5,7 @@ spheres unpack the namedtuple fields once (see pair_forces)."""
 import numpy as np
 
 from .._jit import BLOCK, dual, jit, prange
-from ..state import FAMILY_WALL, L_MODEL, M_E, M_MU, M_NU, P_DT, P_E_SLIP, P_E_VISC, P_E_WALLS, P_XI
+from ..state import FAMILY_WALL, L_MODEL, M_E, M_MU, M_NU, NEAR_BITS, P_DT, P_E_SLIP, P_E_VISC, P_E_WALLS, P_XI
 from .law import released_energy, respond
 
 
@@ -137,6 +137,7 @@ def _sphere_block(lo, hi, bodies, spheres, pairs, walls, mats, dt, xi, model, la
     wactive = walls.active
     hist = walls.hist
     wsf = walls.sphere_force
+    wnear = walls.near
     nw = wactive.shape[0]
     worst = 0.0
     slip = 0.0
@@ -153,7 +154,10 @@ def _sphere_block(lo, hi, bodies, spheres, pairs, walls, mats, dt, xi, model, la
         E_s = mats[ms, M_E]
         nu_s = mats[ms, M_NU]
         mu_s = mats[ms, M_MU]
-        for w in range(nw):
+        near = wnear[s]
+        for w in range(nw if near != 0 else 0):
+            if w < NEAR_BITS and not (near >> w) & 1:
+                continue  # out of reach until walls.near is refreshed (dem.walls)
             touch, g0, g1, g2, a0, a1, a2, ratio, w_slip, w_visc, w_work = _wall_contact(
                 s, w, b, r, x0, x1, x2, X0, X1, X2, E_s, nu_s, mu_s, bvel, bomega, bmass,
                 wpos, wvel, wnormal, wu, whalf, wmat, wactive, hist, wsf, mats, dt, xi, model, law,
