@@ -174,6 +174,9 @@ class RunConfig(Strict):
     sleeper: Sleeper = Field(default_factory=Sleeper)
     placement: Placement = Field(default_factory=Placement)
     loading: Loading = Field(default_factory=Loading)
+    frames: bool = Field(
+        False, description="store the state at every sampling instant for export-paraview (changes no result)"
+    )
 
     @model_validator(mode="after")
     def _consistent(self):

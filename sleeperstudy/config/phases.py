@@ -25,11 +25,13 @@ ADDED_FIELDS = {("placement", "railhead_shares"): "equal", ("compaction", "trim_
 def phase_spec(config: RunConfig, phase: str) -> dict:
     """The JSON-able part of ``config`` that ``phase`` (and its upstream phases) depend on.
 
-    The thread count and the preset label change no result, so they are left out.
+    The thread count, the preset label and whether frames are stored change no result, so
+    they are left out (a stored run keeps its id when frames are turned on).
     """
     data = config.model_dump(mode="json")
     data["numerics"].pop("threads")
     data.pop("preset")
+    data.pop("frames")
     for (section, key), legacy in ADDED_FIELDS.items():
         if data[section].get(key) == legacy:
             data[section].pop(key)

@@ -15,6 +15,9 @@ Result file (``result.h5``, appended while a phase runs):
     /samples/<name>      values at the load extremes (rows appended per extreme)
     /summary             attrs: scalars of the phase summary; attr JSON_ATTR: the summary
     /static/<name>       arrays written once (e.g. deflection_x, pressure_x)
+    /frames/<nnnnn>/<name>  only with ``RunConfig.frames``: the state at sampling instant n
+                         (FRAME_ARRAYS below); attrs FRAME_TIME_ATTR, FRAME_LABEL_ATTR
+    /frames/static/<name>   what every frame shares (the sleeper's facets, its placed nodes)
 """
 
 SCHEMA_VERSION = 1
@@ -43,6 +46,10 @@ SERIES = "series"
 SAMPLES = "samples"
 SUMMARY = "summary"
 STATIC = "static"
+FRAMES = "frames"
+FRAME_STATIC = "frames/static"
+FRAME_TIME_ATTR = "time"  # [s] simulated time of the frame
+FRAME_LABEL_ATTR = "label"  # the sampling instant in words: a stage name, "cycle 3 max"
 
 CHECKPOINT_FILE = "checkpoint.h5"
 RESULT_FILE = "result.h5"
@@ -85,4 +92,41 @@ RESULT_KEYS = {
         "dt": ((), "s", "time step at the end of the load phase"),
         "peak_overlap_ratio": ((), "1", "largest overlap / radius in the load phase"),
     },
+}
+
+
+# What a stored frame holds (``/frames/<nnnnn>/<name>``): name -> (shape, units, meaning). The
+# ballast arrays are in every frame, the sleeper arrays where the phase has a sleeper. Contacts
+# are those of the last step (overlap > 0), each once.
+FRAME_ARRAYS = {
+    "sphere_pos": ("(ns, 3)", "m", "sphere centres"),
+    "sphere_radius": ("(ns,)", "m", "sphere radii"),
+    "sphere_body": ("(ns,)", "1", "body (clump) of each sphere"),
+    "body_pos": ("(nb, 3)", "m", "body centres of mass (clumps, then sleeper nodes)"),
+    "body_quat": ("(nb, 4)", "1", "body orientation (w, x, y, z), body -> world"),
+    "body_vel": ("(nb, 3)", "m/s", "body velocity (leapfrog half step)"),
+    "body_omega": ("(nb, 3)", "rad/s", "body angular velocity, world frame"),
+    "pair_spheres": ("(np, 2)", "1", "sphere-sphere contacts: spheres i < j"),
+    "pair_force": ("(np, 3)", "N", "contact force on sphere i (j gets minus)"),
+    "pair_overlap": ("(np,)", "m", "overlap of each sphere-sphere contact"),
+    "wall_contact": ("(nwc, 2)", "1", "sphere-wall contacts: sphere, wall"),
+    "wall_contact_force": ("(nwc, 3)", "N", "force of the wall on the sphere"),
+    "wall_contact_overlap": ("(nwc,)", "m", "radius minus the centre's distance to the wall plane"),
+    "wall_pos": ("(nw, 3)", "m", "a point on each wall plane (its centre)"),
+    "wall_normal": ("(nw, 3)", "1", "wall normal, into the region of the spheres"),
+    "wall_u": ("(nw, 3)", "1", "first in-plane axis of each wall (the second is normal x u)"),
+    "wall_half": ("(nw, 2)", "m", "half extents along u and normal x u"),
+    "wall_active": ("(nw,)", "1", "1 where the wall takes part (the compaction plate only while compacting)"),
+    "sleeper_contact_sphere": ("(nsc,)", "1", "sphere of each sphere-sleeper contact"),
+    "sleeper_contact_point": ("(nsc, 3)", "m", "contact point on the sleeper surface"),
+    "sleeper_contact_force": ("(nsc, 3)", "N", "force of the sphere on the sleeper"),
+    "sleeper_contact_normal": ("(nsc, 3)", "1", "contact normal, sphere -> sleeper"),
+    "sleeper_contact_overlap": ("(nsc,)", "m", "overlap of each sphere-sleeper contact"),
+    "facet_pressure": ("(nf,)", "Pa", "normal contact force on each sleeper facet over its area"),
+}
+# What every frame of a run shares (``/frames/static/<name>``)
+FRAME_STATIC_ARRAYS = {
+    "node_body": ("(nn,)", "1", "body of each sleeper node"),
+    "facets": ("(nf, 3)", "1", "sleeper facet triangles (node ids)"),
+    "node_pos_placed": ("(nn, 3)", "m", "sleeper node centres in the placed state (displacement reference)"),
 }

@@ -29,6 +29,7 @@ from ..scene.assemble import box_walls, clumps_from_template, make_walls
 from ..scene.bed_stats import bed_statistics
 from ..scene.edit import remove_bodies, set_material, spatial_sort
 from ..scene.rainfall import rain_clumps
+from .frames import stage_end_frames
 from .job import Job, PhaseHooks, close_phase, open_phase, substeps
 from .upstream import template_for
 
@@ -270,8 +271,9 @@ def validate_for_bed(cfg: RunConfig) -> None:
 def prepare_bed(cfg: RunConfig, run_dir: Path, progress=None, checkpoint_every: float = 300.0) -> dict:
     """Run (or resume) the bed phase in ``run_dir``; returns the bed summary."""
     validate_for_bed(cfg)
-    # renumber the clumps in cell order after every stage: memory order follows space
-    hooks = PhaseHooks(after_stage=lambda j: spatial_sort(j.scene))
+    # renumber the clumps in cell order after every stage (memory order follows space), then
+    # the stage's frame if asked for
+    hooks = PhaseHooks(after_stage=stage_end_frames(cfg.frames, then=lambda j: spatial_sort(j.scene)))
     job, resumed = open_phase(cfg, run_dir, "bed", hooks, progress, checkpoint_every)
     t0 = time.time()
     stages = stages_for(cfg)

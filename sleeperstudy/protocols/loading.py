@@ -11,6 +11,7 @@ import numpy as np
 from ..config.models import RunConfig
 from ..dem.state import DT_FIXED, DT_SAFETY, P_DT, P_SKIN, cyclic_signal
 from ..io import schema as S
+from ..io.frames import truncate_frames
 from ..io.results import read_results
 from ..io.timeseries import append_rows, truncate_rows, write_static
 from ..sleeper.measure import applied_loads, sleeper_kinetic, sleeper_sample
@@ -18,6 +19,7 @@ from ..sleeper.model import rebuild_coupled, set_signal
 from ..sleeper.persist import model_from_extra
 from ..sleeper.profile_shape import w_shape
 from ..sleeper.remesh import remesh_sleeper
+from .frames import record_frame, record_reference
 from .job import Job, close_phase, open_phase
 from .upstream import SleeperSlot, load_upstream, railhead_x, sleeper_mesh, template_for
 
@@ -70,6 +72,7 @@ def cyclic_load(
         # the samples the checkpoint has accounted for (a sample taken after it is redone)
         done = job.ctl.get("k", 0) if job.stage == 1 else (0 if job.stage == 0 else 2 * ld.cycles + 1)
         truncate_rows(result, S.SAMPLES, done)
+        truncate_frames(result, done)
     t0_wall = time.time()
     half_period = 0.5 / ld.frequency
     n_samples = 2 * ld.cycles + 1
@@ -89,6 +92,8 @@ def cyclic_load(
         t0 = scene.time
         set_signal(model, cyclic_signal(ld.fmin, ld.fmax, ld.frequency, t0))
         job.extra["load"] = {"t0": np.array([t0])}
+        if cfg.frames:  # displacements from the placed state
+            record_reference(job, model)
 
     def cycles(job: Job, ctl):
         t0 = float(job.extra["load"]["t0"][0])
@@ -116,6 +121,8 @@ def cyclic_load(
                 force_contacts=smp["force_contacts"], force_applied=smp["force_applied"],
                 contact_area_fraction=smp["contact_area_fraction"],
             ))  # fmt: skip
+            if cfg.frames:
+                record_frame(job, k, f"cycle {k // 2} {'max' if k % 2 else 'min'}", slot.model)
             ctl["k"] = k + 1
 
     stages = [("start-loading", start), ("cyclic", cycles)]

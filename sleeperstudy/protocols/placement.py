@@ -14,6 +14,7 @@ from ..dem.state import constant_signal, ramp_signal
 from ..scene.edit import spatial_sort
 from ..sleeper.measure import sleeper_sample
 from ..sleeper.model import add_sleeper, railhead_loads, set_signal
+from .frames import record_reference, stage_end_frames
 from .job import Job, close_phase, open_phase, substeps
 from .upstream import SleeperSlot, load_upstream, railhead_x, sleeper_mesh
 
@@ -34,7 +35,8 @@ def place_over_bed(scene, cfg: RunConfig):
 
 def place_sleeper(cfg: RunConfig, run_dir: Path, bed_dir: Path, progress=None, checkpoint_every: float = 300.0) -> dict:
     slot = SleeperSlot()
-    job, resumed = open_phase(cfg, run_dir, "placement", slot.hooks(), progress, checkpoint_every)
+    hooks = slot.hooks(after_stage=stage_end_frames(cfg.frames, lambda: slot.model))
+    job, resumed = open_phase(cfg, run_dir, "placement", hooks, progress, checkpoint_every)
     if resumed:
         slot.resume(job)
     t0 = time.time()
@@ -61,6 +63,8 @@ def place_sleeper(cfg: RunConfig, run_dir: Path, bed_dir: Path, progress=None, c
         job.scene = scene
         slot.model = model
         job.extra["placement"] = {"bed_top": np.array([top]), "start_time": np.array([scene.time])}
+        if cfg.frames:  # displacements from the sleeper as inserted
+            record_reference(job, model)
 
     def drop(job: Job, ctl):
         job.advance(ctl, duration=pl.drop_time, chunk=chunk, columns=columns)

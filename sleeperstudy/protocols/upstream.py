@@ -47,8 +47,8 @@ class SleeperSlot:
     def __init__(self):
         self.model = None
 
-    def hooks(self) -> PhaseHooks:
-        return PhaseHooks(runner=self._run, extra_fn=self._extra, energy_fn=self._energy)
+    def hooks(self, after_stage=None) -> PhaseHooks:
+        return PhaseHooks(runner=self._run, extra_fn=self._extra, energy_fn=self._energy, after_stage=after_stage)
 
     def _run(self, scene, duration, chunk, hook):
         run_coupled(scene, self.model, duration=duration, chunk=chunk, on_chunk=lambda s, m: hook(s))
