@@ -89,12 +89,13 @@ _register_phase_commands()
 
 
 def _register_study_commands() -> None:
-    from .study_cmds import export_vtk_command, report_command, run_command, status_command
+    from .study_cmds import export_paraview_command, report_command, run_command, status_command
 
     app.command("run")(run_command)
     app.command("status")(status_command)
     app.command("report")(report_command)
-    app.command("export-vtk")(export_vtk_command)
+    app.command("export-paraview")(export_paraview_command)
+    app.command("export-vtk", hidden=True)(export_paraview_command)  # the command's earlier name
 
 
 _register_study_commands()

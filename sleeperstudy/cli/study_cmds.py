@@ -1,4 +1,4 @@
-"""Typer commands of the study layer: ``run``, ``status``, ``report``, ``export-vtk``.
+"""Typer commands of the study layer: ``run``, ``status``, ``report``, ``export-paraview``.
 
 Registered by ``sleeperstudy/cli/app.py``. Imports of numpy, xarray, matplotlib, dask and
 pydantic happen inside the commands so ``sleeperstudy --help`` stays instant. Every error is
@@ -12,6 +12,8 @@ from pathlib import Path
 from typing import Annotated, Any
 
 import typer
+
+from .common import clean_errors
 
 # Test hooks: phase runners and result reader used instead of the real pipeline when set.
 RUNNERS: dict | None = None
@@ -210,21 +212,24 @@ def report_command(
     typer.echo(f"  NetCDF: {result['netcdf']}")
 
 
-def export_vtk_command(
-    run: Annotated[Path, typer.Argument(help="run folder, e.g. runs/load-0123456789ab")],
-    out: Annotated[Path | None, typer.Option("--out", help="output folder (default: <run>/vtk)")] = None,
+def export_paraview_command(
+    run: Annotated[Path, typer.Argument(help="finished run folder, e.g. runs/load-0123456789ab")],
+    out: Annotated[Path | None, typer.Option("--out", help="output folder (default: <run>/paraview)")] = None,
+    every: Annotated[int, typer.Option("--every", help="every N-th stored frame (1: all)")] = 1,
+    frame: Annotated[int | None, typer.Option("--frame", help="only this frame")] = None,
     json: JsonOpt = False,
 ) -> None:
-    """Write ParaView files of a run: spheres (.vtp), sleeper surface (.vtp) and a .pvd series in physical time."""
-    from ..io.vtk import export_run
+    """ParaView files of a run (XDMF + HDF5): spheres, force chains, sleeper and walls at every sampling
+    instant of a run stored with --set frames=true, else its final state; docs/paraview.md."""
+    from ..study.export import export_paraview
 
-    if not run.is_dir():
-        _fail(f"run: {str(run)!r} -- no such run folder")
-    try:
-        result = export_run(run, out or run / "vtk")
-    except (ValueError, OSError, KeyError) as err:
-        _fail(" ".join(str(err).split()))
+    with clean_errors():
+        result = export_paraview(run, out, every=every, frame=frame)
     if json:
         _emit(result)
         return
-    typer.echo(f"wrote {result['pvd']} ({len(result['frames'])} frame(s))")
+    n = len(result["frames"])
+    typer.echo(f"wrote {n} frame(s) to {result['h5']} ({result['megabytes']:.1f} MB, {result['write_time']:.2f} s);")
+    typer.echo(f"  open in ParaView: {', '.join(Path(p).name for p in result['xdmf'].values())}")
+    if not result["stored_frames"]:
+        typer.echo("  the run stored no frames: this is its final state (rerun with --set frames=true for all)")

@@ -28,7 +28,7 @@ def app(monkeypatch):
     app.command("run")(study_cmds.run_command)
     app.command("status")(study_cmds.status_command)
     app.command("report")(study_cmds.report_command)
-    app.command("export-vtk")(study_cmds.export_vtk_command)
+    app.command("export-paraview")(study_cmds.export_paraview_command)
     return app
 
 
@@ -77,8 +77,9 @@ def test_errors_are_one_line_without_traceback(app, tmp_path):
     assert result.exit_code == 2 and "exceeds the" in result.output and "Traceback" not in result.output
     result = CliRunner().invoke(app, ["report", QUICK, "--store", str(tmp_path / "empty")])
     assert result.exit_code == 2 and "no finished load run" in result.output
-    result = CliRunner().invoke(app, ["export-vtk", str(tmp_path / "nope")])
+    result = CliRunner().invoke(app, ["export-paraview", str(tmp_path / "nope")])
     assert result.exit_code == 2 and "no such run folder" in result.output
+    assert len(result.output.strip().splitlines()) == 1
 
 
 def test_a_failed_run_exits_1_and_says_why(app, tmp_path, monkeypatch):

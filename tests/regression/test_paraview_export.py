@@ -1,0 +1,129 @@
+"""ParaView export of whole runs (issue 20) on the tiny box: frames at every sampling instant,
+read back from the XDMF + HDF5 files equal to the run's own state, results unchanged by frames,
+bad input as one line."""
+
+import h5py
+import numpy as np
+import pytest
+from phase_configs import tiny_config
+from typer.testing import CliRunner
+from xdmf_reader import read_xdmf_series
+
+from sleeperstudy.cli.app import app
+from sleeperstudy.cli.phase_cmds import run_phase
+from sleeperstudy.config.models import RunConfig
+from sleeperstudy.io.checkpoint import load_checkpoint
+from sleeperstudy.io.frame_views import BALLAST
+from sleeperstudy.io.frames import frame_indices, read_frame
+from sleeperstudy.io.timeseries import read_group
+from sleeperstudy.protocols.bed import stages_for
+from sleeperstudy.protocols.loading import cyclic_load
+from sleeperstudy.sleeper.persist import model_from_extra
+from sleeperstudy.study.export import export_paraview
+
+
+@pytest.fixture(scope="module")
+def store(tmp_path_factory):
+    root = tmp_path_factory.mktemp("store")
+    cfg = RunConfig.model_validate(tiny_config(1).model_dump() | dict(frames=True))
+    _, key = run_phase("load", cfg, root, quiet=True)
+    runs = {p.name.split("-")[0]: p for p in root.iterdir()}
+    return cfg, runs, key
+
+
+def _sleeper_nodes(checkpoint):
+    scene, meta = load_checkpoint(checkpoint)
+    return model_from_extra(meta["extra"]).node_positions(scene.bodies)
+
+
+def test_frames_are_stored_at_every_load_extreme_and_every_stage_end(store):
+    cfg, runs, _ = store
+    n = 2 * cfg.loading.cycles + 1
+    load = runs["load"] / "result.h5"
+    assert frame_indices(load) == list(range(n))
+    t0 = read_group(load, "static")["t0"][0]
+    times = np.array([read_frame(load, k)[1] for k in range(n)]) - t0
+    np.testing.assert_allclose(times, read_group(load, "samples")["sample_time"], rtol=0, atol=1e-12)
+    assert read_frame(load, 1)[2] == "cycle 0 max"
+    bed = runs["bed"] / "result.h5"
+    assert [read_frame(bed, k)[2] for k in frame_indices(bed)] == [name for name, _ in stages_for(cfg)]
+    assert len(frame_indices(runs["placement"] / "result.h5")) == 4
+
+
+def test_exported_load_run_reads_back_as_the_run_state_to_round_off(store, tmp_path):
+    _, runs, _ = store
+    out = export_paraview(runs["load"], tmp_path / "pv")
+    spheres = read_xdmf_series(out["xdmf"]["spheres"])
+    contacts = read_xdmf_series(out["xdmf"]["contacts"])
+    sleeper = read_xdmf_series(out["xdmf"]["sleeper"])
+    assert len(spheres) == len(contacts) == len(sleeper) == len(out["frames"]) == out["stored_frames"]
+    # the run ends at its last extreme: the last frame is the final checkpoint
+    scene, _ = load_checkpoint(runs["load"] / "checkpoint.h5")
+    last = spheres[-1]
+    np.testing.assert_array_equal(last["points"], scene.spheres.pos)
+    np.testing.assert_array_equal(last["data"]["radius"][0], scene.spheres.radius)
+    np.testing.assert_array_equal(last["data"]["clump"][0], scene.spheres.body)
+    # sphere-sphere lines: one per touching pair, |force| split without loss
+    p = scene.pairs
+    rows = p.start[scene.spheres.radius.size]
+    touching = p.overlap[:rows] > 0
+    lines = contacts[-1]
+    ballast = lines["data"]["kind"][0] == BALLAST
+    assert ballast.sum() == touching.sum()
+    fn, ft = lines["data"]["normal_force"][0][ballast], lines["data"]["tangential_force"][0][ballast]
+    np.testing.assert_allclose(np.hypot(fn, ft), np.linalg.norm(p.force[:rows][touching], axis=1), rtol=1e-12)
+    np.testing.assert_array_equal(lines["data"]["overlap"][0][ballast], p.overlap[:rows][touching])
+    assert (fn > 0).mean() > 0.9  # ballast contacts are compressive (a few barely-touching pairs aside)
+    # sleeper displacement from the placed state (the placement's final state)
+    placed = _sleeper_nodes(runs["placement"] / "checkpoint.h5")
+    np.testing.assert_array_equal(sleeper[0]["data"]["displacement"][0], np.zeros_like(placed))
+    np.testing.assert_allclose(
+        sleeper[-1]["data"]["displacement"][0], _sleeper_nodes(runs["load"] / "checkpoint.h5") - placed, atol=1e-15
+    )
+
+
+def test_facet_pressure_integrates_to_the_normal_contact_force(store):
+    _, runs, _ = store
+    arrays, _, _ = read_frame(runs["load"] / "result.h5", 1)  # first peak
+    with h5py.File(runs["load"] / "result.h5", "r") as f:
+        nodes, facets = f["frames/static/node_body"][()], f["frames/static/facets"][()]
+    pos = arrays["body_pos"][nodes]
+    a, b, c = (pos[facets[:, k]] for k in range(3))
+    area = 0.5 * np.linalg.norm(np.cross(b - a, c - a), axis=1)
+    normal = np.einsum("ij,ij->i", arrays["sleeper_contact_force"], arrays["sleeper_contact_normal"])
+    assert normal.size > 0
+    np.testing.assert_allclose((arrays["facet_pressure"] * area).sum(), normal.sum(), rtol=1e-12)
+
+
+def test_frames_leave_the_results_bit_identical_and_default_files_without_them(store, tmp_path):
+    cfg, runs, _ = store
+    plain = tmp_path / "plain"
+    cyclic_load(tiny_config(1), plain, runs["placement"])
+    for group in ("series", "samples", "static"):
+        framed, unframed = read_group(runs["load"] / "result.h5", group), read_group(plain / "result.h5", group)
+        assert framed.keys() == unframed.keys()
+        for name in framed:
+            np.testing.assert_array_equal(framed[name], unframed[name], err_msg=f"{group}/{name}")
+    with h5py.File(plain / "result.h5", "r") as f:
+        assert "frames" not in f
+    # a run without frames exports its final state as one frame
+    out = export_paraview(plain, tmp_path / "pv")
+    assert out["stored_frames"] == 0 and len(out["frames"]) == 1
+    scene, _ = load_checkpoint(plain / "checkpoint.h5")
+    np.testing.assert_array_equal(read_xdmf_series(out["xdmf"]["spheres"])[0]["points"], scene.spheres.pos)
+
+
+def test_cli_thins_with_every_and_bad_input_is_one_line(store, tmp_path):
+    _, runs, _ = store
+    runner = CliRunner()
+    ok = runner.invoke(app, ["export-paraview", str(runs["load"]), "--every", "2", "--out", str(tmp_path), "--json"])
+    assert ok.exit_code == 0, ok.output
+    assert '"label": "cycle 1 min"' in ok.output and '"label": "cycle 0 max"' not in ok.output
+    for args, says in (
+        ([str(runs["load"]), "--frame", "99"], "frame 99 -- out of range; this run has frames 0..4"),
+        ([str(tmp_path / "load-nope")], "no such run folder"),
+        ([str(tmp_path)], "is not finished"),
+    ):
+        bad = runner.invoke(app, ["export-paraview", *args])
+        assert bad.exit_code == 2, bad.output
+        assert len(bad.output.strip().splitlines()) == 1 and says in bad.output, bad.output
