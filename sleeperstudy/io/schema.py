@@ -128,5 +128,6 @@ FRAME_ARRAYS = {
 FRAME_STATIC_ARRAYS = {
     "node_body": ("(nn,)", "1", "body of each sleeper node"),
     "facets": ("(nf, 3)", "1", "sleeper facet triangles (node ids)"),
-    "node_pos_placed": ("(nn, 3)", "m", "sleeper node centres in the placed state (displacement reference)"),
+    # the reference of the displacements: the start of the loading; in a placement run, as inserted
+    "node_pos_placed": ("(nn, 3)", "m", "sleeper node centres in the placed state"),
 }
