@@ -1,6 +1,6 @@
 """ParaView export of whole runs (issue 20) on the tiny box: frames at every sampling instant,
 read back from the XDMF + HDF5 files equal to the run's own state, results unchanged by frames,
-bad input as one line."""
+frames of a resumed run, bad input as one line."""
 
 import h5py
 import numpy as np
@@ -111,6 +111,28 @@ def test_frames_leave_the_results_bit_identical_and_default_files_without_them(s
     assert out["stored_frames"] == 0 and len(out["frames"]) == 1
     scene, _ = load_checkpoint(plain / "checkpoint.h5")
     np.testing.assert_array_equal(read_xdmf_series(out["xdmf"]["spheres"])[0]["points"], scene.spheres.pos)
+
+
+def test_a_load_run_resumed_mid_cycle_stores_the_frames_of_an_uninterrupted_one(store, tmp_path):
+    cfg, runs, _ = store
+    calls = {"n": 0}
+
+    def interrupt(phase, t, t_end, steps, wall):  # about 20 chunks per half period
+        calls["n"] += 1
+        if phase == "cyclic" and calls["n"] > 30:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        cyclic_load(cfg, tmp_path, runs["placement"], progress=interrupt, checkpoint_every=0.0)
+    assert frame_indices(tmp_path / "result.h5") == [0, 1]
+    cyclic_load(cfg, tmp_path, runs["placement"])
+    reference = runs["load"] / "result.h5"
+    assert frame_indices(tmp_path / "result.h5") == frame_indices(reference)
+    for k in frame_indices(reference):
+        want, got = read_frame(reference, k)[0], read_frame(tmp_path / "result.h5", k)[0]
+        assert want.keys() == got.keys()
+        for name in want:
+            np.testing.assert_array_equal(got[name], want[name], err_msg=f"frame {k} {name}")
 
 
 def test_cli_thins_with_every_and_bad_input_is_one_line(store, tmp_path):
