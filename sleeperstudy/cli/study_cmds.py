@@ -232,4 +232,5 @@ def export_paraview_command(
     typer.echo(f"wrote {n} frame(s) to {result['h5']} ({result['megabytes']:.1f} MB, {result['write_time']:.2f} s);")
     typer.echo(f"  open in ParaView: {', '.join(Path(p).name for p in result['xdmf'].values())}")
     if not result["stored_frames"]:
-        typer.echo("  the run stored no frames: this is its final state (rerun with --set frames=true for all)")
+        typer.echo("  the run stored no frames, so this is its final state; for every sampling instant delete the")
+        typer.echo("  run folder and run it again with --set frames=true (same run id, same results)")
