@@ -2,7 +2,7 @@
 
 The HDF5 file holds the arrays, binary and uncompressed (``/<nnnnn>/<view>/<array>``); each
 XDMF file (XML, written with ElementTree) holds only their names, shapes and meaning: a temporal
-collection of one uniform grid per frame. ParaView opens a ``.xdmf`` (either XDMF reader) as one
+collection of one uniform grid per frame. ParaView opens a ``.xdmf`` (its XDMF Reader) as one
 source and reads the arrays straight from the HDF5 file, so a frame costs one binary write and
 nothing is parsed as text. One file per view, as DEM codes write spheres, contacts and walls,
 so each view is its own source with its own colouring.
