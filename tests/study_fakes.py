@@ -10,12 +10,15 @@ Behaviour switches (environment variables, inherited by pool workers):
 
 - ``FAKE_CALLS``: file to which every call appends ``<phase> <run folder name>``;
 - ``FAKE_KILL_LOAD_AT``: the n-th load call (1-based, counted in ``FAKE_CALLS``) writes a
-  partial checkpoint and then kills its own process (``os._exit``), like a SIGKILL.
+  partial checkpoint and then kills its own process (``os._exit``), like a SIGKILL;
+- ``FAKE_SLOW_ROWS``: the bed appends this many rows to ``/series/row`` of ``rows.h5``,
+  one every 0.1 s (a writer slow enough for a second process to meet it).
 """
 
 from __future__ import annotations
 
 import os
+import time
 from pathlib import Path
 
 import h5py
@@ -47,8 +50,22 @@ def read_results(run_dir: Path) -> dict:
         return {k: fh[k][()] for k in fh}
 
 
+def _append_slowly(path: Path, rows: int) -> None:
+    for k in range(rows):
+        with h5py.File(path, "a") as fh:
+            if "series/row" not in fh:
+                fh.create_dataset("series/row", shape=(0,), maxshape=(None,), dtype="i8")
+            d = fh["series/row"]
+            d.resize(d.shape[0] + 1, axis=0)
+            d[-1] = k
+        time.sleep(0.1)
+
+
 def fake_bed(config, run_dir, progress=None) -> dict:
     _log("bed", run_dir)
+    slow = int(os.environ.get("FAKE_SLOW_ROWS", "0"))
+    if slow:
+        _append_slowly(Path(run_dir) / "rows.h5", slow)
     rng = np.random.default_rng(config.seed)
     bed = {
         "mass": 1478.0 + rng.normal(0, 2),

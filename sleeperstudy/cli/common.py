@@ -11,10 +11,23 @@ from contextlib import contextmanager
 import typer
 
 from ..errors import SleeperstudyError
+from ..study.lock import BUSY_POLICIES
 
 
 class UserError(SleeperstudyError):
     """An error the user can fix; printed as one line, exit status 2."""
+
+
+IfBusyOpt = typer.Option(
+    "skip", "--if-busy", help="a run another process is writing: skip it (one line naming the holder) or wait for it"
+)
+
+
+def busy_policy(value: str) -> str:
+    """``--if-busy`` checked: ``skip`` or ``wait``."""
+    if value not in BUSY_POLICIES:
+        raise UserError(f"--if-busy: {value!r} -- allowed: {', '.join(BUSY_POLICIES)}")
+    return value
 
 
 @contextmanager

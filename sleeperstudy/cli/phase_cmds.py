@@ -11,7 +11,7 @@ from pathlib import Path
 
 import typer
 
-from .common import Progress, UserError, clean_errors, emit
+from .common import IfBusyOpt, Progress, UserError, busy_policy, clean_errors, emit
 
 
 def _config(preset: str, seed: int, overrides: dict | None = None):
@@ -60,9 +60,10 @@ class _TeeProgress(Progress):
         self.writer(*args)
 
 
-def run_phase(phase: str, cfg, store_root: Path, quiet: bool = False) -> tuple[dict, str]:
+def run_phase(phase: str, cfg, store_root: Path, quiet: bool = False, if_busy: str = "skip") -> tuple[dict, str]:
     """Run ``phase`` of ``cfg`` (and any missing upstream phase) in the store; returns
-    (summary, run key)."""
+    (summary, run key). A run another process writes raises ``RunBusy`` (``if_busy="skip"``)
+    or is waited for (``"wait"``), with one line naming the holder."""
     from ..protocols import run_bed, run_load, run_placement
     from ..study.graph import RunNode, run_id
     from ..study.store import RunStore
@@ -92,7 +93,10 @@ def run_phase(phase: str, cfg, store_root: Path, quiet: bool = False) -> tuple[d
                     return run_placement(cfg, folder, up, progress=progress)
                 return run_load(cfg, folder, up, progress=progress)
 
-            summary = store.run(key, node.spec, call)
+            def waiting(busy):
+                typer.echo(f"waiting: {busy.what}", err=True)
+
+            summary = store.run(key, node.spec, call, if_busy=if_busy, on_wait=waiting)
         parent = key
     return summary, key
 
@@ -103,6 +107,7 @@ def prepare_bed_command(
     store: Path = typer.Option(Path("runs"), "--store", help="run store folder"),
     sets: list[str] = typer.Option(None, "--set", help="override a config field: FIELD=VALUE (repeatable)"),
     threads: int | None = typer.Option(None, "--threads", min=1, help="numba threads"),
+    if_busy: str = IfBusyOpt,
     json_out: bool = typer.Option(False, "--json", help="print the bed statistics as JSON"),
 ):
     """Rain, vibrate, compact and trim a ballast bed; print its statistics."""
@@ -114,7 +119,7 @@ def prepare_bed_command(
             over["numerics.threads"] = threads
         cfg = _config(preset, seed, over)
         t0 = time.time()
-        s, key = run_phase("bed", cfg, store, quiet=json_out)
+        s, key = run_phase("bed", cfg, store, quiet=json_out, if_busy=busy_policy(if_busy))
         interior = s.get("porosity_interior")
         human = (
             f"bed {key} (seed {seed}, {preset}): {s['clumps']} clumps, {s['mass']:.1f} kg, "
@@ -146,6 +151,7 @@ def load_command(
     store: Path = typer.Option(Path("runs"), "--store", help="run store folder"),
     sets: list[str] = typer.Option(None, "--set", help="override a config field: FIELD=VALUE (repeatable)"),
     threads: int | None = typer.Option(None, "--threads", min=1, help="numba threads"),
+    if_busy: str = IfBusyOpt,
     json_out: bool = typer.Option(False, "--json", help="print the summary as JSON"),
 ):
     """Cyclic loading of a placed sleeper; runs the bed and the placement first if missing."""
@@ -161,7 +167,7 @@ def load_command(
         if threads:
             over["numerics.threads"] = threads
         cfg = _config(preset, seed, over)
-        s, key = run_phase("load", cfg, store, quiet=json_out)
+        s, key = run_phase("load", cfg, store, quiet=json_out, if_busy=busy_policy(if_busy))
 
         def fmt(v, scale=1.0, spec=".1f"):
             return "n/a" if v is None else format(v * scale, spec)

@@ -13,6 +13,8 @@ from typing import Annotated, Any
 
 import typer
 
+from ..study.lock import BUSY_POLICIES
+
 # Test hooks: phase runners and result reader used instead of the real pipeline when set.
 RUNNERS: dict | None = None
 READER: Any = None
@@ -80,6 +82,9 @@ def run_command(
     emit_slurm: Annotated[
         Path | None, typer.Option("--emit-slurm", help="write SLURM job-array scripts into DIR, run nothing")
     ] = None,
+    if_busy: Annotated[
+        str, typer.Option("--if-busy", help="a run another process is writing: skip it (and its dependents) or wait")
+    ] = "skip",
     json: JsonOpt = False,
 ) -> None:
     """Run a study: expand it into bed -> placement -> load runs, skip finished ones, resume interrupted ones.
@@ -90,6 +95,8 @@ def run_command(
     from ..study.progress import Reporter
     from ..study.store import RunStore
 
+    if if_busy not in BUSY_POLICIES:
+        _fail(f"--if-busy: {if_busy!r} -- allowed: {', '.join(BUSY_POLICIES)}")
     spec, graph = _load(study)
     runs = RunStore(store)
     states = plan(graph, runs)
@@ -132,11 +139,13 @@ def run_command(
             )
             client = dask_client(scheduler, slurm, local)
             try:
-                outcome = run_dask(graph, runs, client, RUNNERS, threads or ex.threads, reporter)
+                outcome = run_dask(graph, runs, client, RUNNERS, threads or ex.threads, reporter, if_busy)
             finally:
                 client.close()
         else:
-            outcome = run_local(graph, runs, RUNNERS, workers or ex.workers, threads or ex.threads, reporter)
+            outcome = run_local(
+                graph, runs, RUNNERS, workers or ex.workers, threads or ex.threads, reporter, if_busy=if_busy
+            )
     except typer.Exit:
         raise
     except (ExecutorError, OSError, RuntimeError, ValueError) as err:

@@ -21,7 +21,7 @@ from ..errors import SleeperstudyError
 from .graph import RunGraph, RunNode
 from .progress import NullReporter, Reporter
 from .store import RunStore
-from .worker import PhaseRunners, RunFailed, execute_node
+from .worker import PhaseRunners, RunFailed, UpstreamNotDone, execute_node
 
 
 class ExecutorError(SleeperstudyError, RuntimeError):
@@ -93,6 +93,20 @@ def _mark_blocked(graph: RunGraph, key: str, outcome: Outcome, reporter: Reporte
             reporter.ended(dep, "blocked", reason)
 
 
+def _record(graph: RunGraph, key: str, result: dict, outcome: Outcome, reporter: Reporter) -> None:
+    """Book what :func:`execute_node` returned: ``done`` (or ``skipped``: finished by the
+    writer it waited for) or ``busy`` (another process writes it; its dependents are blocked)."""
+    state = {"busy": "busy", "skipped": "skipped"}.get(result["state"], "done")
+    outcome.states[key] = state
+    outcome.wall_s[key] = result["wall_s"]
+    if state == "busy":
+        outcome.errors[key] = result["message"]
+        reporter.ended(key, "busy", result["message"])
+        _mark_blocked(graph, key, outcome, reporter, f"upstream {key} is busy")
+    else:
+        reporter.ended(key, state)
+
+
 def _pool_init(max_threads: int) -> None:
     os.environ["NUMBA_NUM_THREADS"] = str(max_threads)
 
@@ -105,8 +119,12 @@ def run_local(
     threads: int | None = None,
     reporter: Reporter | None = None,
     cores: int | None = None,
+    if_busy: str = "skip",
 ) -> Outcome:
     """Execute the graph on this machine; done runs are skipped, interrupted ones resumed.
+
+    A run another process writes (its writer lock is held) is ``busy`` with ``if_busy``
+    ``skip`` (its dependents ``blocked``), or waited for with ``wait``.
 
     ``workers == 1`` runs in this process (no pool); otherwise a ``spawn`` process pool
     (fresh interpreters: numba's threading layer is never forked).
@@ -123,15 +141,9 @@ def run_local(
     for node in graph.order():
         if states[node.key] == "done":
             outcome.states[node.key] = "skipped"
-        elif states[node.key] == "running":
-            outcome.states[node.key] = "busy"
-            outcome.errors[node.key] = "held by a live process (status.json); not started twice"
-        else:
+        else:  # a run held by a live process is refused (or waited for) by its writer lock
             todo.append(node)
     reporter.plan(len(todo), len(graph.nodes) - len(todo))
-    for key in [k for k, s in outcome.states.items() if s == "busy"]:
-        _mark_blocked(graph, key, outcome, reporter, f"upstream {key} is busy")
-    todo = [n for n in todo if n.key not in outcome.states]
     root = str(store.root.resolve())
 
     def ready(node: RunNode) -> bool:
@@ -144,15 +156,13 @@ def run_local(
                 continue
             reporter.started(node.key, t, resumed=states[node.key] == "interrupted")
             try:
-                result = execute_node(node.payload(), root, runners, t)
+                result = execute_node(node.payload(), root, runners, t, if_busy=if_busy)
             except RunFailed as err:
                 outcome.states[node.key], outcome.errors[node.key] = "failed", err.message
                 reporter.ended(node.key, "failed", err.message)
                 _mark_blocked(graph, node.key, outcome, reporter, f"upstream {node.key} failed")
                 continue
-            outcome.states[node.key] = "done"
-            outcome.wall_s[node.key] = result["wall_s"]
-            reporter.ended(node.key, "done")
+            _record(graph, node.key, result, outcome, reporter)
         return outcome
 
     context = multiprocessing.get_context("spawn")
@@ -173,11 +183,11 @@ def run_local(
                 pending.remove(node)
                 reporter.started(node.key, t, resumed=states[node.key] == "interrupted")
                 try:
-                    running[pool.submit(execute_node, node.payload(), root, runners, t)] = (node, t)
+                    running[pool.submit(execute_node, node.payload(), root, runners, t, if_busy=if_busy)] = (node, t)
                 except BrokenProcessPool:  # the pool broke between two waits: retry in a fresh one
                     pool.shutdown(wait=True, cancel_futures=True)
                     pool = new_pool()
-                    running[pool.submit(execute_node, node.payload(), root, runners, t)] = (node, t)
+                    running[pool.submit(execute_node, node.payload(), root, runners, t, if_busy=if_busy)] = (node, t)
             if not running:
                 break  # the rest is blocked
             done, _ = wait(list(running), timeout=0.5, return_when=FIRST_COMPLETED)
@@ -187,9 +197,8 @@ def run_local(
                 node, _ = running.pop(fut)
                 err = fut.exception()
                 if err is None:
-                    outcome.states[node.key] = "done"
-                    outcome.wall_s[node.key] = fut.result()["wall_s"]
-                    reporter.ended(node.key, "done")
+                    _record(graph, node.key, fut.result(), outcome, reporter)
+                    pending = [n for n in pending if n.key not in outcome.states]
                     continue
                 if isinstance(err, BrokenProcessPool):
                     broken = True
@@ -251,11 +260,16 @@ def run_dask(
     runners: PhaseRunners | None = None,
     threads: int | None = None,
     reporter: Reporter | None = None,
+    if_busy: str = "skip",
 ) -> Outcome:
     """Execute the graph on a Dask cluster (the store must be on a file system every worker sees).
 
     Each run is one task that depends on its upstream task; ``threads`` numba threads per
-    run (default 1: start Dask workers with as many task slots as cores).
+    run (default 1: start Dask workers with as many task slots as cores). A worker that dies
+    mid-run loses nothing: Dask gives its task to another worker (up to the scheduler's
+    ``allowed-failures``), which takes over the dead writer's lock and resumes the run from
+    its last checkpoint; a task Dask gives up on is ``interrupted`` and resumes on the next
+    ``run``.
     """
     from distributed import as_completed
 
@@ -272,8 +286,9 @@ def run_dask(
             continue
         deps = [futures[node.parent]] if node.parent in futures else []
         futures[node.key] = client.submit(
-            execute_node, node.payload(), root, runners, threads, *deps, key=f"{node.key}-{tag}", pure=False
-        )
+            execute_node, node.payload(), root, runners, threads, *deps, if_busy=if_busy, key=f"{node.key}-{tag}",
+            pure=False,
+        )  # fmt: skip
     reporter.plan(len(futures), len(graph.nodes) - len(futures))
     by_future = {f.key: k for k, f in futures.items()}
     for key in futures:
@@ -282,14 +297,16 @@ def run_dask(
         for fut in as_completed(list(futures.values())):
             key = by_future[fut.key]
             if fut.status == "finished":
-                result = fut.result()
-                outcome.states[key] = "done"
-                outcome.wall_s[key] = result["wall_s"]
-                reporter.ended(key, "done")
+                _record(graph, key, fut.result(), outcome, reporter)
                 continue
             err = fut.exception()
             if isinstance(err, RunFailed) and err.key != key:
                 outcome.states[key], outcome.errors[key] = "blocked", f"upstream {err.key} failed"
+            elif isinstance(err, UpstreamNotDone):
+                outcome.states[key], outcome.errors[key] = "blocked", err.message
+            elif type(err).__name__ == "KilledWorker":  # distributed.KilledWorker: Dask gave up on it
+                message = "its Dask workers died (killed?); run again to resume from the checkpoint"
+                outcome.states[key], outcome.errors[key] = "interrupted", message
             else:
                 message = err.message if isinstance(err, RunFailed) else f"{type(err).__name__}: {err}"
                 outcome.states[key], outcome.errors[key] = "failed", message

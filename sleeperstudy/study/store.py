@@ -11,6 +11,10 @@ A run folder holds
 
 States: ``pending`` (no folder or no status), ``running`` (a live process holds it),
 ``interrupted`` (its process died, or its heartbeat went stale), ``done``, ``failed``.
+
+:meth:`RunStore.run` writes a run only under its writer lock (``writer.lock``,
+:mod:`sleeperstudy.study.lock`): a second writer is refused with the holder's host, pid and
+start time, or waits; after waiting it finds the run done and writes nothing.
 """
 
 from __future__ import annotations
@@ -25,6 +29,7 @@ from pathlib import Path
 from typing import Any
 
 from .graph import canonical_json
+from .lock import RunBusy, RunLock
 
 STATES = ("pending", "running", "interrupted", "done", "failed")
 STATUS_FILE = "status.json"
@@ -130,25 +135,38 @@ class RunStore:
         self._mark(key, "running", attempts=int(previous.get("attempts", 0)) + 1)
         return folder
 
-    def run(self, key: str, spec: dict, fn: Callable[[Path, ProgressWriter], dict | None]) -> dict:
+    def run(
+        self,
+        key: str,
+        spec: dict,
+        fn: Callable[[Path, ProgressWriter], dict | None],
+        if_busy: str = "skip",
+        on_wait: Callable[[RunBusy], None] | None = None,
+    ) -> dict:
         """Run ``fn(folder, progress)`` under the store's protocol; its summary (JSON values).
 
-        :meth:`begin`, then ``fn`` with a :class:`ProgressWriter` on the run folder; a clean
+        Takes the run's writer lock (``if_busy``: ``skip`` raises :class:`RunBusy` while
+        another process writes the run, ``wait`` waits for it, calling ``on_wait`` once);
+        a run found done under the lock is not run again (its summary is returned). Then
+        :meth:`begin`, and ``fn`` with a :class:`ProgressWriter` on the run folder; a clean
         stop (Ctrl-C, ``SystemExit``) marks the run ``interrupted`` and an exception ``failed``
         with a one-line reason (both re-raised); otherwise :meth:`finish` with the summary.
         """
-        folder = self.begin(key, spec)
-        try:
-            summary = fn(folder, ProgressWriter(folder))
-        except (KeyboardInterrupt, SystemExit):
-            self.interrupt(key)
-            raise
-        except Exception as err:
-            self.fail(key, one_line(err))
-            raise
-        summary = jsonable(summary or {})
-        self.finish(key, summary)
-        return summary
+        with RunLock(self.run_dir(key), key).acquire(if_busy, on_wait=on_wait):
+            if self.state(key) == "done":  # finished by the writer this one waited for
+                return self.summary(key) or {}
+            folder = self.begin(key, spec)
+            try:
+                summary = fn(folder, ProgressWriter(folder))
+            except (KeyboardInterrupt, SystemExit):
+                self.interrupt(key)
+                raise
+            except Exception as err:
+                self.fail(key, one_line(err))
+                raise
+            summary = jsonable(summary or {})
+            self.finish(key, summary)
+            return summary
 
     def finish(self, key: str, summary: dict) -> None:
         """Write ``summary.json``, then (last) the ``done`` status."""

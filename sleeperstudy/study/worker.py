@@ -15,6 +15,7 @@ from typing import Any
 
 from ..errors import SleeperstudyError
 from .graph import node_from_payload
+from .lock import RunBusy
 from .store import RunStore, one_line
 
 PhaseRunners = Mapping[str, Callable[..., dict]]
@@ -30,6 +31,10 @@ class RunFailed(SleeperstudyError, RuntimeError):
 
     def __str__(self) -> str:
         return f"{self.key}: {self.message}"
+
+
+class UpstreamNotDone(RunFailed):
+    """The run's upstream run is not done (it failed, is busy or was interrupted)."""
 
 
 def default_runners() -> dict[str, Callable[..., dict]]:
@@ -58,6 +63,7 @@ def execute_node(
     runners: PhaseRunners | None = None,
     threads: int | None = None,
     *upstream: Any,
+    if_busy: str = "skip",
 ) -> dict[str, Any]:
     """Run one node unless it is done; resume it if interrupted (the phase function resumes itself).
 
@@ -73,11 +79,14 @@ def execute_node(
         numba threads for this run (also set as ``config.numerics.threads``).
     *upstream
         Results of upstream tasks; ignored, they only order the tasks (Dask).
+    if_busy : str
+        Another process writes the run: ``skip`` (state ``busy``) or ``wait`` for it.
 
     Returns
     -------
     dict
-        ``key``, ``state`` (``done`` or ``skipped``), ``summary``, ``wall_s``.
+        ``key``, ``state`` (``done``, ``skipped`` or ``busy``), ``summary``, ``wall_s``
+        (``busy``: ``message`` names the holder).
     """
     node = node_from_payload(payload)
     store = RunStore(store_root)
@@ -85,7 +94,7 @@ def execute_node(
     if store.state(key) == "done":
         return {"key": key, "state": "skipped", "summary": store.summary(key), "wall_s": 0.0}
     if node.parent is not None and store.state(node.parent) != "done":
-        raise RunFailed(key, f"upstream run {node.parent} is not done")
+        raise UpstreamNotDone(key, f"upstream run {node.parent} is not done")
     real = runners is None
     runners = default_runners() if runners is None else runners
     limit_threads(threads, import_numba=real)
@@ -93,18 +102,27 @@ def execute_node(
     if threads:
         config = config.model_copy(update={"numerics": config.numerics.model_copy(update={"threads": threads})})
     start = time.time()
+    called = []
 
     def call(folder: Path, progress) -> dict | None:
+        called.append(True)
         func = runners[node.phase]
         if node.parent is None:
             return func(config, folder, progress=progress)
         return func(config, folder, store.run_dir(node.parent), progress=progress)
 
     try:
-        summary = store.run(key, node.spec, call)
+        summary = store.run(key, node.spec, call, if_busy=if_busy, on_wait=_say_waiting)
+    except RunBusy as busy:
+        return {"key": key, "state": "busy", "summary": None, "wall_s": 0.0, "message": str(busy)}
     except Exception as err:  # noqa: BLE001 - every failure is a one-line status (RunStore.run wrote it)
         raise RunFailed(key, one_line(err)) from None
-    return {"key": key, "state": "done", "summary": summary, "wall_s": time.time() - start}
+    state = "done" if called else "skipped"  # not called: the writer it waited for finished it
+    return {"key": key, "state": state, "summary": summary, "wall_s": time.time() - start}
+
+
+def _say_waiting(busy: RunBusy) -> None:
+    print(f"waiting: {busy.what}", file=sys.stderr, flush=True)
 
 
 def run_payload_file(path: str, index: int, store_root: str, threads: int | None = None) -> dict:

@@ -158,7 +158,7 @@ def test_dask_local_cluster_writes_the_same_files_as_the_local_pool(tmp_path):
             again = run_dask(graph, dask_store, client, study_fakes.RUNNERS)
             assert again.counts() == {"skipped": 8}
     a, b = _files(local.root), _files(dask_store.root)
-    assert a.keys() == b.keys() and len(a) == 8 * 5
+    assert a.keys() == b.keys() and len(a) == 8 * 6  # spec, status, summary, checkpoint, result, writer.lock
     assert a == b
 
 
