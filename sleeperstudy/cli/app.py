@@ -6,9 +6,10 @@ from pathlib import Path
 
 import typer
 
-from .common import clean_errors, emit
+from .common import OneLineErrors, clean_errors, emit
 
 app = typer.Typer(
+    cls=OneLineErrors,
     add_completion=False,
     no_args_is_help=True,
     help="DEM box tests of an elastic sleeper on discrete ballast: beds, loading, studies, reports.",

@@ -4,11 +4,18 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import sys
 import time
 from contextlib import contextmanager
 
 import typer
+from typer.core import TyperGroup
+
+try:  # typer >= 0.2x carries its own copy of click, whose exceptions its parser raises
+    from typer._click.exceptions import BadParameter, UsageError
+except ImportError:  # pragma: no cover - an older typer parses with click itself
+    from click.exceptions import BadParameter, UsageError
 
 from ..errors import SleeperstudyError
 from ..study.lock import BUSY_POLICIES
@@ -45,12 +52,12 @@ def clean_errors():
     try:
         yield
     except ValidationError as e:
-        from ..config.models import format_validation_error
+        from ..config.field_errors import format_validation_error
 
-        typer.echo(f"error: invalid configuration\n{format_validation_error(e)}", err=True)
+        _say_errors(format_validation_error(e))
         raise typer.Exit(2) from None
     except SleeperstudyError as e:  # UserError and every error the project raises on purpose
-        typer.echo(f"error: {e}", err=True)
+        _say_errors(str(e))
         raise typer.Exit(2) from None
     except KeyboardInterrupt:
         typer.echo("interrupted: the last checkpoint is kept; run the same command again to resume", err=True)
@@ -64,6 +71,37 @@ def clean_errors():
         raise typer.Exit(3) from None
     finally:
         warnings.formatwarning = previous
+
+
+def _say_errors(text: str) -> None:
+    """One ``error:`` line per problem."""
+    for line in text.splitlines() or [""]:
+        typer.echo(f"error: {line}", err=True)
+
+
+def usage_line(err: UsageError) -> str:
+    """A command-line parse error as one line, ``--fmax: 'abc' -- <what is wrong>; in kN``."""
+    where = f" (see `{err.ctx.command_path} --help`)" if err.ctx is not None else ""
+    param = getattr(err, "param", None)
+    if not isinstance(err, BadParameter) or param is None:
+        return err.format_message().rstrip(".") + where
+    name = max(param.opts, key=len) if param.opts else param.human_readable_name
+    problems = getattr(err.__cause__, "errors", lambda: [])()  # typer checks values with pydantic
+    value = f" {problems[0]['input']!r}" if problems and "input" in problems[0] else ""
+    unit = re.search(r"\[([^\]]+)\]", getattr(param, "help", None) or "")
+    return f"{name}:{value} -- {err.message.rstrip('.')}" + (f"; in {unit.group(1)}" if unit else "") + where
+
+
+class OneLineErrors(TyperGroup):
+    """The command group: parse errors (a bad number, an unknown option) are one
+    ``error:`` line, exit status 2, like every other error, instead of Typer's framed box."""
+
+    def invoke(self, ctx):
+        try:
+            return super().invoke(ctx)
+        except UsageError as err:
+            typer.echo(f"error: {usage_line(err)}", err=True)
+            raise typer.Exit(2) from None
 
 
 def emit(data: dict, as_json: bool, human: str) -> None:

@@ -14,7 +14,12 @@ import typer
 from .common import IfBusyOpt, Progress, UserError, busy_policy, clean_errors, emit
 
 
-def _config(preset: str, seed: int, overrides: dict | None = None):
+def _config(preset: str, seed: int, overrides: dict | None = None, shown: dict | None = None):
+    """The run's config from a preset and overrides; a bad value is reported in the unit of the
+    option that gave it (``shown``: field -> :class:`~sleeperstudy.config.field_errors.Shown`)."""
+    from pydantic import ValidationError
+
+    from ..config.field_errors import format_validation_error
     from ..config.models import RunConfig
     from ..config.models import preset as make_preset
 
@@ -26,7 +31,10 @@ def _config(preset: str, seed: int, overrides: dict | None = None):
         for h in head:
             node = node[h]
         node[last] = value
-    return RunConfig.model_validate(base)
+    try:
+        return RunConfig.model_validate(base)
+    except ValidationError as err:
+        raise UserError(format_validation_error(err, shown=shown or {})) from None
 
 
 def _set(path: str, value: str):
@@ -158,15 +166,15 @@ def load_command(
     with clean_errors():
         if seed < 0:
             raise UserError(f"--seed: {seed} -- must be >= 0")
-        if fmax <= 0:
-            raise UserError(f"--fmax: {fmax} kN -- must be > 0")
         over = parse_sets(sets)
         over["loading.fmax"] = fmax * 1e3
         if cycles is not None:
             over["loading.cycles"] = cycles
         if threads:
             over["numerics.threads"] = threads
-        cfg = _config(preset, seed, over)
+        from ..config.field_errors import Shown
+
+        cfg = _config(preset, seed, over, shown={"loading.fmax": Shown("--fmax", "kN", 1e3)})
         s, key = run_phase("load", cfg, store, quiet=json_out, if_busy=busy_policy(if_busy))
 
         def fmt(v, scale=1.0, spec=".1f"):

@@ -167,11 +167,17 @@ def run_command(
 
 def status_command(study: StudyArg = None, store: StoreOpt = Path("runs"), json: JsonOpt = False) -> None:
     """Show the state of every run of a study (pending / running / interrupted / done / failed)."""
+    from ..errors import NotFoundError
     from ..study.executors import plan
     from ..study.store import RunStore
 
     spec, graph = _load(study)
     runs = RunStore(store)
+    if not runs.root.is_dir():
+        try:
+            runs.require_runs()
+        except NotFoundError as err:
+            _fail(str(err))
     states = plan(graph, runs)
     rows = _runs_table(graph, states, runs)
     totals: dict[str, int] = {}
@@ -180,7 +186,8 @@ def status_command(study: StudyArg = None, store: StoreOpt = Path("runs"), json:
     if json:
         _emit({"study": spec.name, "store": str(store), "states": totals, "runs": rows})
         return
-    typer.echo(f"study {spec.name} in {store}: " + ", ".join(f"{v} {k}" for k, v in sorted(totals.items())))
+    empty = "" if runs.keys() else " (the store holds no runs yet)"
+    typer.echo(f"study {spec.name} in {store}: " + ", ".join(f"{v} {k}" for k, v in sorted(totals.items())) + empty)
     for r in rows:
         tail = f"  {r['error']}" if r["error"] and r["state"] == "failed" else ""
         typer.echo(f"  {r['state']:<11} {r['key']:<22}{tail}")
@@ -200,6 +207,7 @@ def report_command(
     spec, graph = _load(study)
     out = out or Path("reports") / spec.name
     try:
+        RunStore(store).require_runs()
         ds = build_dataset(graph, RunStore(store), read=READER, study=spec)
     except (ValueError, OSError, KeyError) as err:
         _fail(" ".join(str(err).split()))

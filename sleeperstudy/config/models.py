@@ -1,15 +1,15 @@
 """The resolved configuration of one run (pydantic, ``extra="forbid"``, SI units).
 
 Every physical field is bounded and carries its unit in the description. Bad input is
-reported by :func:`format_validation_error` as one line per problem naming the field, the
-value and what is allowed.
+reported by :func:`sleeperstudy.config.field_errors.format_validation_error` as one line per
+problem naming the field, the value with its unit and the allowed range with its unit.
 """
 
 from __future__ import annotations
 
 from typing import Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from ..errors import ConfigError
 
@@ -61,8 +61,8 @@ class Numerics(Strict):
     skin: float = Field(0.1, gt=0, le=2, description="Verlet skin as a fraction of the smallest radius [-]")
     max_overlap: float = Field(0.3, gt=0, le=1, description="stop when overlap / radius exceeds this [-]")
     v_limit: float = Field(50.0, gt=0, le=1e4, description="stop when a body moves faster [m/s]")
-    chunk_steps: int = Field(2000, ge=1, le=10**7, description="steps per kernel call between controller checks")
-    threads: int | None = Field(None, ge=1, le=1024, description="numba threads (None: NUMBA_NUM_THREADS)")
+    chunk_steps: int = Field(2000, ge=1, le=10**7, description="steps per kernel call between controller checks [-]")
+    threads: int | None = Field(None, ge=1, le=1024, description="numba threads [-] (None: NUMBA_NUM_THREADS)")
 
 
 class Rainfall(Strict):
@@ -225,15 +225,3 @@ def preset(name: str) -> RunConfig:
 
 
 PRESETS = ("thesis", "small")
-
-
-def format_validation_error(err: ValidationError, prefix: str = "") -> str:
-    """One line per problem: ``field: value -- message``."""
-    lines = []
-    for e in err.errors():
-        loc = ".".join(str(p) for p in e["loc"]) or "(root)"
-        msg = e["msg"].removeprefix("Value error, ")
-        val = e.get("input")
-        shown = repr(val) if not isinstance(val, dict) else "{...}"
-        lines.append(f"{prefix}{loc}: {shown} -- {msg}")
-    return "\n".join(lines)

@@ -42,7 +42,8 @@ from typing import Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from ..errors import SleeperstudyError
-from .models import PRESETS, RunConfig, format_validation_error, preset
+from .field_errors import format_validation_error
+from .models import PRESETS, RunConfig, preset
 
 # Short names accepted in sweeps, overrides and points (left) for dotted config paths (right).
 ALIASES = {"seed": "seed", "seeds": "seed", "fmax": "loading.fmax"}

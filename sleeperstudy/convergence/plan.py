@@ -119,7 +119,7 @@ def variant(base: RunConfig, knob: Knob, value: float) -> RunConfig:
     """``base`` with ``knob`` at ``value`` (validated: a bad level names the field)."""
     from pydantic import ValidationError
 
-    from ..config.models import format_validation_error
+    from ..config.field_errors import format_validation_error
 
     d = base.model_dump()
     node = d

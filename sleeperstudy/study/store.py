@@ -28,6 +28,7 @@ from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
+from ..errors import NotFoundError, ResultsError
 from .graph import canonical_json
 from .lock import RunBusy, RunLock
 
@@ -194,6 +195,16 @@ class RunStore:
     def progress(self, key: str) -> dict | None:
         """Latest progress record of a running run."""
         return _read_json(self.run_dir(key) / PROGRESS_FILE)
+
+    def require_runs(self) -> None:
+        """Raise one line for a store that does not exist (:class:`NotFoundError`: a wrong
+        ``--store``?) or holds no run yet (:class:`ResultsError`: nothing was run there)."""
+        if not self.root.is_dir():
+            raise NotFoundError(f"store: {str(self.root)!r} does not exist -- check --store (no run was written there)")
+        if not self.keys():
+            raise ResultsError(
+                f"store: {str(self.root)!r} holds no runs yet -- run `sleeperstudy run` with --store {self.root} first"
+            )
 
     def keys(self) -> list[str]:
         """Every run folder in the store."""

@@ -19,7 +19,7 @@ runner = CliRunner()
         (["prepare-bed", "--set", "clump.scale=20"], "clump.scale"),
         (["prepare-bed", "--preset", "huge"], "preset: unknown preset 'huge'"),
         (["prepare-bed", "--set", "ballast.colour=3"], "ballast.colour"),
-        (["load", "--fmax", "-1"], "--fmax: -1"),
+        (["load", "--fmax", "-1"], "(--fmax): -1 kN"),
         (["load", "--set", "loading.fmin=9e4"], "loading.fmin"),
     ],
 )

@@ -71,14 +71,33 @@ def test_errors_are_one_line_without_traceback(app, tmp_path):
     result = CliRunner().invoke(app, ["run", str(bad), "--store", str(tmp_path)])
     assert result.exit_code == 2
     assert result.output.strip().splitlines() == [
-        f"error: {bad}: sweep point 0 (loading.fmax=-1.0): loading.fmax: -1.0 -- Input should be greater than 0"
+        f"error: {bad}: sweep point 0 (loading.fmax=-1.0): loading.fmax: -1 N -- too small; allowed: > 0 and <= 1e+07 N"
     ]
     result = CliRunner().invoke(app, ["run", QUICK, "--store", str(tmp_path), "--workers", "4", "--threads", "4"])
     assert result.exit_code == 2 and "exceeds the" in result.output and "Traceback" not in result.output
-    result = CliRunner().invoke(app, ["report", QUICK, "--store", str(tmp_path / "empty")])
+    other = tmp_path / "other"
+    (other / "bed-000000000000").mkdir(parents=True)
+    (other / "bed-000000000000" / "spec.json").write_text("{}")
+    result = CliRunner().invoke(app, ["report", QUICK, "--store", str(other)])
     assert result.exit_code == 2 and "no finished load run" in result.output
     result = CliRunner().invoke(app, ["export-vtk", str(tmp_path / "nope")])
     assert result.exit_code == 2 and "no such run folder" in result.output
+
+
+def test_a_missing_store_and_an_empty_store_give_different_messages(app, tmp_path):
+    missing = CliRunner().invoke(app, ["report", QUICK, "--store", str(tmp_path / "nope")])
+    assert missing.exit_code == 2
+    assert missing.output.strip().splitlines() == [
+        f"error: store: {str(tmp_path / 'nope')!r} does not exist -- check --store (no run was written there)"
+    ]
+    (tmp_path / "empty").mkdir()
+    empty = CliRunner().invoke(app, ["report", QUICK, "--store", str(tmp_path / "empty")])
+    assert empty.exit_code == 2 and len(empty.output.strip().splitlines()) == 1
+    assert "holds no runs yet -- run `sleeperstudy run`" in empty.output
+    status = CliRunner().invoke(app, ["status", QUICK, "--store", str(tmp_path / "nope")])
+    assert status.exit_code == 2 and "does not exist -- check --store" in status.output
+    status = CliRunner().invoke(app, ["status", QUICK, "--store", str(tmp_path / "empty")])
+    assert status.exit_code == 0 and "8 pending (the store holds no runs yet)" in status.output
 
 
 def test_a_failed_run_exits_1_and_says_why(app, tmp_path, monkeypatch):

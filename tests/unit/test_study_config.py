@@ -112,12 +112,12 @@ BAD = [
     (
         "out of range override",
         'name = "x"\n[overrides]\n"numerics.damping" = 1.5',
-        "overrides: numerics.damping: 1.5 -- Input should be less than 1",
+        "overrides: numerics.damping: 1.5 -- too large; allowed: >= 0 and < 1",
     ),
     (
         "out of range sweep value",
         'name = "x"\n[[sweep]]\nseed = [1]\nfmax = [40e3, -5.0]',
-        "sweep point 1 (seed=1, loading.fmax=-5.0): loading.fmax: -5.0 -- Input should be greater than 0",
+        "sweep point 1 (seed=1, loading.fmax=-5.0): loading.fmax: -5 N -- too small; allowed: > 0 and <= 1e+07 N",
     ),
     (
         "unknown sweep path",

@@ -1,0 +1,78 @@
+"""Errors of the real command line: one line each, the value in the unit the user typed, the
+allowed range with its unit."""
+
+from __future__ import annotations
+
+import pytest
+from typer.testing import CliRunner
+
+from sleeperstudy.cli.app import app
+from sleeperstudy.config.field_errors import allowed_range, unit_of
+from sleeperstudy.config.models import RunConfig
+
+runner = CliRunner()
+
+
+def _one_error_line(args, tmp_path) -> str:
+    res = runner.invoke(app, [*args, "--store", str(tmp_path / "runs")])
+    assert res.exit_code == 2, res.output
+    lines = res.output.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: "), res.output
+    assert not (tmp_path / "runs").exists()  # nothing computed, nothing written
+    return lines[0]
+
+
+@pytest.mark.parametrize(
+    "args, expected",
+    [
+        (["load", "--fmax", "abc"], "error: --fmax: 'abc' -- Input should be a valid number"),
+        (["load", "--threads", "0"], "error: --threads: '0' -- Input should be greater than or equal to 1"),
+        (["load", "--fmx", "3"], "error: No such option: --fmx"),
+        (["frob"], "error: No such command 'frob'"),
+    ],
+)
+def test_parse_errors_are_one_line_not_a_framed_box(args, expected, tmp_path):
+    line = _one_error_line(args, tmp_path)
+    assert line.startswith(expected) and "--help" in line
+    assert "╭" not in line
+
+
+def test_a_parse_error_of_fmax_names_its_unit(tmp_path):
+    assert "; in kN (see `" in _one_error_line(["load", "--fmax", "abc"], tmp_path)
+
+
+@pytest.mark.parametrize(
+    "fmax, expected",
+    [
+        ("1e9", "error: loading.fmax (--fmax): 1e+09 kN -- too large; allowed: > 0 and <= 10000 kN"),
+        ("-1", "error: loading.fmax (--fmax): -1 kN -- too small; allowed: > 0 and <= 10000 kN"),
+    ],
+)
+def test_fmax_out_of_range_is_reported_in_kN_with_the_range_in_kN(fmax, expected, tmp_path):
+    assert _one_error_line(["load", "--fmax", fmax], tmp_path) == expected
+
+
+def test_a_set_field_out_of_range_names_its_si_unit_and_range(tmp_path):
+    line = _one_error_line(["prepare-bed", "--set", "ballast.E=-5"], tmp_path)
+    assert line == "error: ballast.E: -5 Pa -- too small; allowed: > 0 and <= 1e+13 Pa"
+
+
+def _bounded_fields(model, prefix=""):
+    from pydantic import BaseModel
+
+    for name, info in model.model_fields.items():
+        ann = info.annotation
+        if isinstance(ann, type) and issubclass(ann, BaseModel):
+            yield from _bounded_fields(ann, f"{prefix}{name}.")
+        elif allowed_range(info):
+            yield prefix + name, info
+
+
+def test_every_bounded_field_declares_its_unit():
+    """Each range error can name a unit: every bounded field ends its description in
+    ``[unit]`` (``[-]`` for a pure number)."""
+    fields = dict(_bounded_fields(RunConfig))
+    assert len(fields) > 60
+    missing = [name for name, info in fields.items() if "[" not in (info.description or "")]
+    assert missing == []
+    assert unit_of(fields["loading.fmax"]) == "N" and unit_of(fields["numerics.threads"]) == ""
