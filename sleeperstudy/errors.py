@@ -22,3 +22,7 @@ class ResultsError(SleeperstudyError, ValueError):
 
 class NotFoundError(SleeperstudyError, FileNotFoundError):
     """A run folder or file the command needs does not exist (yet)."""
+
+
+class StorageError(SleeperstudyError, OSError):
+    """The store cannot be written (read-only, full, gone); what was written before is intact."""

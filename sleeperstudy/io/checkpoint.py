@@ -17,6 +17,7 @@ from .. import __version__
 from ..dem.state import N_PARAMS, Bodies, Pairs, Scene, Spheres, Walls
 from ..errors import SleeperstudyError
 from . import schema as S
+from .storage import writing
 
 
 class CheckpointError(SleeperstudyError, RuntimeError):
@@ -38,8 +39,14 @@ def save_checkpoint(path: Path, scene, config_json: str, phase: str, stage: str,
     extra: {group: {name: array}} for subsystems that keep their own state.
     """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(path.name + ".tmp")
+    with writing(path, tmp):
+        path.parent.mkdir(parents=True, exist_ok=True)
+        _write_checkpoint(tmp, scene, config_json, phase, stage, rng_state, extra)
+        os.replace(tmp, path)
+
+
+def _write_checkpoint(tmp: Path, scene, config_json: str, phase: str, stage: str, rng_state, extra) -> None:
     with h5py.File(tmp, "w") as f:
         f.attrs[S.SCHEMA_VERSION_ATTR] = S.SCHEMA_VERSION
         f.attrs[S.KIND_ATTR] = "checkpoint"
@@ -63,7 +70,6 @@ def save_checkpoint(path: Path, scene, config_json: str, phase: str, stage: str,
                 sub.create_dataset(name, data=arr)
         f.flush()
         os.fsync(f.id.get_vfd_handle())
-    os.replace(tmp, path)
 
 
 def _padded_params(p: np.ndarray) -> np.ndarray:

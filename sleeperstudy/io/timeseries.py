@@ -9,6 +9,7 @@ import h5py
 import numpy as np
 
 from . import schema as S
+from .storage import writing
 
 
 def _open_result(path: Path) -> h5py.File:
@@ -27,7 +28,7 @@ def append_rows(path: Path, group: str, rows: dict[str, np.ndarray]) -> None:
     Each dataset is chunked and unlimited along its first axis; rows may be scalars or
     fixed-size vectors (then the dataset is (n, k)).
     """
-    with _open_result(path) as f:
+    with writing(path), _open_result(path) as f:
         g = f.require_group(group)
         for name, value in rows.items():
             arr = np.asarray(value)
@@ -72,7 +73,7 @@ def truncate_rows(path: Path, group: str, n: int) -> None:
 
 
 def write_static(path: Path, arrays: dict[str, np.ndarray]) -> None:
-    with _open_result(path) as f:
+    with writing(path), _open_result(path) as f:
         g = f.require_group(S.STATIC)
         for name, arr in arrays.items():
             if name in g:
@@ -81,7 +82,7 @@ def write_static(path: Path, arrays: dict[str, np.ndarray]) -> None:
 
 
 def write_summary(path: Path, summary: dict) -> None:
-    with _open_result(path) as f:
+    with writing(path), _open_result(path) as f:
         g = f.require_group(S.SUMMARY)
         g.attrs[S.JSON_ATTR] = json.dumps(summary)
         for k, v in summary.items():

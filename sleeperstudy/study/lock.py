@@ -25,6 +25,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import SleeperstudyError
+from ..io.storage import writing
 
 LOCK_FILE = "writer.lock"
 BUSY_POLICIES = ("skip", "wait")
@@ -112,8 +113,9 @@ class RunLock:
         or poll every ``poll`` s until it is free (``wait``; ``on_wait(busy)`` is called once)."""
         if if_busy not in BUSY_POLICIES:
             raise ValueError(f"if_busy: {if_busy!r}; allowed: {', '.join(BUSY_POLICIES)}")
-        self.folder.mkdir(parents=True, exist_ok=True)
-        fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+        with writing(self.path):
+            self.folder.mkdir(parents=True, exist_ok=True)
+            fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
         told = False
         try:
             while True:
@@ -128,7 +130,8 @@ class RunLock:
                 time.sleep(poll)
             previous = _read_holder(fd)
             self.took_over = previous  # a record left in a free lock: its writer died holding it
-            _write_holder(fd, Holder(socket.gethostname(), os.getpid(), time.time()))
+            with writing(self.path):
+                _write_holder(fd, Holder(socket.gethostname(), os.getpid(), time.time()))
         except BaseException:
             os.close(fd)
             raise

@@ -28,7 +28,8 @@ from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
-from ..errors import NotFoundError, ResultsError
+from ..errors import NotFoundError, ResultsError, SleeperstudyError, StorageError
+from ..io.storage import writing
 from .graph import canonical_json
 from .lock import RunBusy, RunLock
 
@@ -46,11 +47,12 @@ def write_json_atomic(path: Path, data: Any, canonical: bool = False) -> None:
     path = Path(path)
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     text = canonical_json(data) if canonical else json.dumps(data, indent=2, sort_keys=True, allow_nan=True)
-    with open(tmp, "w", encoding="utf-8") as fh:
-        fh.write(text + "\n")
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
+    with writing(path, tmp):
+        with open(tmp, "w", encoding="utf-8") as fh:
+            fh.write(text + "\n")
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
 
 
 def _read_json(path: Path) -> dict | None:
@@ -78,7 +80,8 @@ def jsonable(obj: Any) -> Any:
 def one_line(err: BaseException) -> str:
     """An exception as the one line a ``failed`` status records."""
     text = " ".join(str(err).split()) or type(err).__name__
-    return f"{type(err).__name__}: {text}" if not isinstance(err, RuntimeError | ValueError) else text
+    plain = isinstance(err, RuntimeError | ValueError | SleeperstudyError)
+    return text if plain else f"{type(err).__name__}: {text}"
 
 
 def _pid_alive(pid: int) -> bool:
@@ -160,10 +163,13 @@ class RunStore:
             try:
                 summary = fn(folder, ProgressWriter(folder))
             except (KeyboardInterrupt, SystemExit):
-                self.interrupt(key)
+                self._mark_if_possible(key, "interrupted")
+                raise
+            except StorageError as err:  # resumable once the disk is fixed; the marker may not be writable
+                self._mark_if_possible(key, "interrupted", error=one_line(err))
                 raise
             except Exception as err:
-                self.fail(key, one_line(err))
+                self._mark_if_possible(key, "failed", error=one_line(err))
                 raise
             summary = jsonable(summary or {})
             self.finish(key, summary)
@@ -211,6 +217,13 @@ class RunStore:
         if not self.root.is_dir():
             return []
         return sorted(p.name for p in self.root.iterdir() if (p / SPEC_FILE).exists())
+
+    def _mark_if_possible(self, key: str, state: str, **extra: Any) -> None:
+        """Record a failure unless the store itself refuses (its own error is the one to report)."""
+        try:
+            self._mark(key, state, **extra)
+        except StorageError:
+            pass
 
     def _mark(self, key: str, state: str, **extra: Any) -> None:
         folder = self.run_dir(key)
