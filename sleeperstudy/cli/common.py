@@ -19,6 +19,7 @@ except ImportError:  # pragma: no cover - an older typer parses with click itsel
 
 from ..errors import SleeperstudyError
 from ..study.lock import BUSY_POLICIES
+from ..study.progress_lines import log_interval, progress_line, stage_line
 
 
 class UserError(SleeperstudyError):
@@ -112,28 +113,36 @@ def emit(data: dict, as_json: bool, human: str) -> None:
 
 
 class Progress:
-    """Phase, simulated time, steps/s and ETA on one refreshed line; silent unless a TTY."""
+    """A phase's progress on stderr: on a terminal one refreshed line (stage, simulated time,
+    steps/s, ETA of the stage and of the run); off a terminal (a log) one line per stage and
+    a progress line every ``SLEEPERSTUDY_PROGRESS_EVERY`` s (default 30)."""
 
-    def __init__(self, enabled: bool | None = None, stream=None):
+    def __init__(self, key: str = "", enabled: bool | None = None, stream=None, log: bool | None = None):
         self.stream = stream or sys.stderr
-        self.enabled = self.stream.isatty() if enabled is None else enabled
-        self._t0 = time.time()
-        self._last = 0.0
+        self.terminal = self.stream.isatty() if log is None else not log
+        self.enabled = True if enabled is None else enabled
+        self.key = key
+        self.every = 0.5 if self.terminal else log_interval()
+        self._last = time.time()
 
-    def __call__(self, phase: str, t_sim: float, t_end: float, steps: int, wall: float) -> None:
+    def update(self, record: dict) -> None:
+        """A record of sleeperstudy.protocols.progress."""
         if not self.enabled:
             return
         now = time.time()
-        if now - self._last < 0.5:
+        if record.get("event") == "stage" and not self.terminal:
+            self._write(stage_line(self.key, record) + "\n")
+            return
+        if now - self._last < self.every:
             return
         self._last = now
-        rate = steps / wall if wall > 0 else 0.0
-        frac = min(1.0, t_sim / t_end) if t_end > 0 else 0.0
-        eta = wall * (1.0 - frac) / frac if frac > 0 else float("nan")
-        self.stream.write(f"\r{phase:<22} t={t_sim:8.4f}/{t_end:.4f} s  {rate:9.0f} steps/s  ETA {eta:6.0f} s ")
+        line = progress_line(self.key, record)
+        self._write(f"\r{line} " if self.terminal else line + "\n")
+
+    def _write(self, text: str) -> None:
+        self.stream.write(text)
         self.stream.flush()
 
     def done(self, line: str = "") -> None:
-        if self.enabled:
-            self.stream.write("\r" + line.ljust(80) + "\n")
-            self.stream.flush()
+        if self.enabled and self.terminal:
+            self._write("\r" + line.ljust(80) + "\n")

@@ -57,15 +57,15 @@ def parse_sets(sets: list[str] | None) -> dict:
 
 
 class _TeeProgress(Progress):
-    """Terminal progress plus the store's progress.json writer."""
+    """Progress on stderr plus the store's progress.json writer."""
 
-    def __init__(self, writer):
-        super().__init__()
+    def __init__(self, key: str, writer, quiet: bool):
+        super().__init__(key, enabled=not quiet)
         self.writer = writer
 
-    def __call__(self, *args):
-        super().__call__(*args)
-        self.writer(*args)
+    def update(self, record: dict) -> None:
+        super().update(record)
+        self.writer.update(record)
 
 
 def run_phase(phase: str, cfg, store_root: Path, quiet: bool = False, if_busy: str = "skip") -> tuple[dict, str]:
@@ -93,8 +93,8 @@ def run_phase(phase: str, cfg, store_root: Path, quiet: bool = False, if_busy: s
                 typer.echo(f"{ph}: running {key}" + (" (resuming)" if store.state(key) != "pending" else ""), err=True)
             up = store.run_dir(parent) if parent else None
 
-            def call(folder, writer, ph=ph, up=up):
-                progress = _TeeProgress(writer)
+            def call(folder, writer, ph=ph, up=up, key=key):
+                progress = _TeeProgress(key, writer, quiet)
                 if ph == "bed":
                     return run_bed(cfg, folder, progress=progress)
                 if ph == "placement":

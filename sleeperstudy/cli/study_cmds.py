@@ -55,6 +55,7 @@ def _runs_table(graph, states: dict[str, str], store) -> list[dict]:
         state = states[node.key]
         action = {"done": "skip", "interrupted": "resume", "running": "busy"}.get(state, "run")
         record = store.status(node.key)
+        progress = (store.progress(node.key) or {}) if state == "running" else {}
         rows.append(
             {
                 "key": node.key,
@@ -65,9 +66,27 @@ def _runs_table(graph, states: dict[str, str], store) -> list[dict]:
                 "points": node.points,
                 "error": record.get("error"),
                 "attempts": record.get("attempts", 0),
+                "seed": node.config.seed,
+                "fmax_kN": node.config.loading.fmax / 1e3 if node.phase == "load" else None,
+                "stage": progress.get("stage"),
+                "stage_index": progress.get("stage_index"),
+                "stages": progress.get("stages"),
+                "eta_s": progress.get("run_eta_s"),
             }
         )
     return rows
+
+
+def _status_tail(row: dict) -> str:
+    """``seed 1, F_max 40 kN, stage 2/2 cyclic, run ETA 5 min 10 s`` (what the run is and where it is)."""
+    from ..study.progress_lines import duration
+
+    parts = [f"seed {row['seed']}"] + ([f"F_max {row['fmax_kN']:g} kN"] if row["fmax_kN"] is not None else [])
+    if row["stage"]:
+        parts.append(f"stage {row['stage_index']}/{row['stages']} {row['stage']}, run ETA {duration(row['eta_s'])}")
+    if row["error"] and row["state"] in ("failed", "interrupted"):
+        parts.append(row["error"])
+    return ", ".join(parts)
 
 
 def run_command(
@@ -189,8 +208,7 @@ def status_command(study: StudyArg = None, store: StoreOpt = Path("runs"), json:
     empty = "" if runs.keys() else " (the store holds no runs yet)"
     typer.echo(f"study {spec.name} in {store}: " + ", ".join(f"{v} {k}" for k, v in sorted(totals.items())) + empty)
     for r in rows:
-        tail = f"  {r['error']}" if r["error"] and r["state"] == "failed" else ""
-        typer.echo(f"  {r['state']:<11} {r['key']:<22}{tail}")
+        typer.echo(f"  {r['state']:<11} {r['key']:<22}  {_status_tail(r)}")
 
 
 def report_command(

@@ -248,6 +248,19 @@ def stages_for(cfg: RunConfig):
     return stages
 
 
+def planned_times(cfg: RunConfig) -> dict[str, float]:
+    """Simulated time per bed stage for the ETA [s]: settling at its longest, a compaction
+    round as its plate cycles between the start height and ~ a stone deeper at plate_speed."""
+    r, c = cfg.rainfall, cfg.compaction
+    depth = c.plate_gap + 2 * max(cfg.clump.radii) * cfg.clump.scale
+    planned = {"settle": r.settle_max_time, "vibration": r.vib_bursts * (r.vib_burst_time + r.vib_relax),
+               "material": c.relax_material, "final-relax": c.relax_final}  # fmt: skip
+    for k in range(c.rounds):
+        planned[f"compaction-{k + 1}"] = c.cycles * 2 * depth / c.plate_speed
+        planned[f"relax-{k + 1}"] = c.relax_before_trim
+    return planned
+
+
 def _move_plate(scene, z, velocity):
     w = scene.walls
     w.p0[WALL_PLATE, 2] = z
@@ -275,7 +288,7 @@ def prepare_bed(cfg: RunConfig, run_dir: Path, progress=None, checkpoint_every: 
     job, resumed = open_phase(cfg, run_dir, "bed", hooks, progress, checkpoint_every)
     t0 = time.time()
     stages = stages_for(cfg)
-    job.run_stages(stages)
+    job.run_stages(stages, planned_times(cfg))
     tpl = template_for(cfg)
     major = 2 * float(tpl.radii[0] + tpl.radii[1])
     stats = bed_statistics(job.scene, cfg.box.length, cfg.box.width, major)

@@ -30,6 +30,7 @@ from ..io import schema as S
 from ..io.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from ..io.timeseries import append_rows, truncate_after, write_summary
 from ..scene import energy, engine
+from .progress import PhaseProgress
 
 RESUME_FILE = "resume.h5"
 
@@ -75,6 +76,7 @@ class Job:
         self.config_json = config_json
         self.hooks = hooks if hooks is not None else PhaseHooks()
         self.progress = progress
+        self.reporter: PhaseProgress | None = None  # set by run_stages for a sink with update(record)
         self.checkpoint_every = checkpoint_every
         self.scene: engine.Scene | None = None
         self.stage = 0
@@ -183,7 +185,9 @@ class Job:
             if s.time + 1e-12 >= ctl["next_sample"]:
                 self.record(**(columns(s) if columns else {}))
                 ctl["next_sample"] = s.time + sample_every
-            if self.progress is not None:
+            if self.reporter is not None:
+                self.reporter.tick(s, self.ctl)
+            elif self.progress is not None:
                 self.progress(
                     self.stage_name, s.time - ctl["t_start"], t_span, int(s.step[0]) - steps0, time.time() - wall0
                 )
@@ -247,14 +251,19 @@ class Job:
             energy_stages=stages,
         )
 
-    def run_stages(self, stages) -> None:
-        """Run ``stages`` [(name, fn)] from self.stage on, checkpointing after each."""
+    def run_stages(self, stages, planned: dict[str, float] | None = None) -> None:
+        """Run ``stages`` [(name, fn)] from self.stage on, checkpointing after each.
+        ``planned``: simulated time per stage [s] for the ETA of the run (protocols.progress)."""
+        if self.progress is not None and hasattr(self.progress, "update"):
+            self.reporter = PhaseProgress(self.phase, [n for n, _ in stages], planned or {}, self.progress)
         for k in range(self.stage, len(stages)):
             name, fn = stages[k]
             self.stage = k
             self.stage_name = name
             ctl = self.ctl if self.ctl.get("_stage") == k else {"_stage": k}
             self.ctl = ctl
+            if self.reporter is not None:
+                self.reporter.stage_started(k, self.scene, ctl)
             fn(self, ctl)
             if self.hooks.after_stage is not None and self.scene is not None:
                 self.hooks.after_stage(self)

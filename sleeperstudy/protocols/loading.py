@@ -119,7 +119,7 @@ def cyclic_load(
             ctl["k"] = k + 1
 
     stages = [("start-loading", start), ("cyclic", cycles)]
-    job.run_stages(stages)
+    job.run_stages(stages, {"cyclic": cfg.loading.cycles / cfg.loading.frequency})
     res = read_results(job.run_dir, phase="load", with_summary=False)
     is_max = res["sample_is_max"] == 1
     off = (res["force_contacts"] - res["force_applied"]) / res["force_applied"]

@@ -79,7 +79,7 @@ def place_sleeper(cfg: RunConfig, run_dir: Path, bed_dir: Path, progress=None, c
         substeps(ctl, [start, lambda: job.advance(ctl, duration=pl.hold_time, chunk=chunk, columns=columns)])
 
     stages = [("insert-sleeper", insert), ("drop", drop), ("ramp", ramp), ("hold", hold)]
-    job.run_stages(stages)
+    job.run_stages(stages, {"drop": pl.drop_time, "ramp": pl.ramp_time, "hold": pl.hold_time})
     model = slot.model
     sample = sleeper_sample(job.scene, model, cfg)
     fields = dict(

@@ -107,6 +107,25 @@ def _record(graph: RunGraph, key: str, result: dict, outcome: Outcome, reporter:
         reporter.ended(key, state)
 
 
+def _run_serially(
+    graph: RunGraph, todo: list[RunNode], states: dict[str, str], root: str, runners: PhaseRunners | None, t: int,
+    if_busy: str, outcome: Outcome, reporter: Reporter,
+) -> None:  # fmt: skip
+    """Run ``todo`` one after another in this process (``workers == 1``)."""
+    for node in todo:
+        if node.key in outcome.states:
+            continue
+        reporter.started(node.key, t, resumed=states[node.key] == "interrupted")
+        try:
+            result = execute_node(node.payload(), root, runners, t, if_busy=if_busy)
+        except RunFailed as err:
+            outcome.states[node.key], outcome.errors[node.key] = "failed", err.message
+            reporter.ended(node.key, "failed", err.message)
+            _mark_blocked(graph, node.key, outcome, reporter, f"upstream {node.key} failed")
+            continue
+        _record(graph, node.key, result, outcome, reporter)
+
+
 def _pool_init(max_threads: int) -> None:
     os.environ["NUMBA_NUM_THREADS"] = str(max_threads)
 
@@ -150,19 +169,10 @@ def run_local(
         return node.parent is None or outcome.states.get(node.parent) in ("done", "skipped")
 
     if workers == 1 or len(todo) <= 1:
-        t = threads or cores
-        for node in todo:
-            if node.key in outcome.states:
-                continue
-            reporter.started(node.key, t, resumed=states[node.key] == "interrupted")
-            try:
-                result = execute_node(node.payload(), root, runners, t, if_busy=if_busy)
-            except RunFailed as err:
-                outcome.states[node.key], outcome.errors[node.key] = "failed", err.message
-                reporter.ended(node.key, "failed", err.message)
-                _mark_blocked(graph, node.key, outcome, reporter, f"upstream {node.key} failed")
-                continue
-            _record(graph, node.key, result, outcome, reporter)
+        try:
+            _run_serially(graph, todo, states, root, runners, threads or cores, if_busy, outcome, reporter)
+        finally:
+            reporter.close()
         return outcome
 
     context = multiprocessing.get_context("spawn")
@@ -183,11 +193,17 @@ def run_local(
                 pending.remove(node)
                 reporter.started(node.key, t, resumed=states[node.key] == "interrupted")
                 try:
-                    running[pool.submit(execute_node, node.payload(), root, runners, t, if_busy=if_busy)] = (node, t)
+                    running[pool.submit(execute_node, node.payload(), root, runners, t, if_busy=if_busy)] = (
+                        node,
+                        t,
+                    )
                 except BrokenProcessPool:  # the pool broke between two waits: retry in a fresh one
                     pool.shutdown(wait=True, cancel_futures=True)
                     pool = new_pool()
-                    running[pool.submit(execute_node, node.payload(), root, runners, t, if_busy=if_busy)] = (node, t)
+                    running[pool.submit(execute_node, node.payload(), root, runners, t, if_busy=if_busy)] = (
+                        node,
+                        t,
+                    )
             if not running:
                 break  # the rest is blocked
             done, _ = wait(list(running), timeout=0.5, return_when=FIRST_COMPLETED)

@@ -268,7 +268,19 @@ class ProgressWriter:
         if now - self._last < self.every and (fraction is None or fraction < 1.0):
             return
         self._last = now
+        self._write({"fraction": fraction, "message": message, "time": now})
+
+    def update(self, record: Mapping[str, Any]) -> None:
+        """A phase's progress record (sleeperstudy.protocols.progress): written at every
+        stage start and at most every ``every`` s in between, so ``status`` shows stage and ETA."""
+        now = time.time()
+        if record.get("event") != "stage" and now - self._last < self.every:
+            return
+        self._last = now
+        self._write(dict(record, fraction=record.get("run_fraction"), message=record.get("stage", ""), time=now))
+
+    def _write(self, data: dict) -> None:
         try:
-            write_json_atomic(self.path, {"fraction": fraction, "message": message, "time": now})
+            write_json_atomic(self.path, jsonable(data))
         except OSError:
-            pass
+            pass  # the heartbeat is best effort; a full disk is reported by the phase's own writes

@@ -1,0 +1,65 @@
+"""What a running phase reports: its stage, simulated time, steps/s and the ETA of the stage
+and of the whole run.
+
+A progress sink with an ``update(record)`` method gets a record (a JSON-able dict) at the
+start of each stage (``event: "stage"``) and after every chunk (``event: "tick"``); a plain
+callable gets ``(stage, t, t_span, steps, wall)`` after every chunk, as before. ETAs come
+from the phase's planned simulated time per stage (``planned``; a stage that ends on a
+condition plans its longest time, a stage without a plan counts as 0) at the simulated
+time per wall second this stage runs at.
+"""
+
+from __future__ import annotations
+
+import time
+
+RECORD_KEYS = ("event", "phase", "stage", "stage_index", "stages", "sim_time", "stage_time", "stage_planned",
+               "steps_per_s", "stage_eta_s", "run_eta_s", "run_fraction")  # fmt: skip
+
+
+class PhaseProgress:
+    """Progress records of one phase run, sent to ``sink.update``."""
+
+    def __init__(self, phase: str, names: list[str], planned: dict[str, float], sink) -> None:
+        self.phase = phase
+        self.names = names
+        self.planned = planned
+        self.sink = sink
+        self.index = 0
+        self._wall0 = time.time()
+        self._sim0 = 0.0
+        self._steps0 = 0
+
+    def stage_started(self, index: int, scene, ctl: dict) -> None:
+        """A stage begins (or resumes): restart the stage's clocks, send a ``stage`` record."""
+        self.index = index
+        now = scene.time if scene is not None else 0.0
+        ctl.setdefault("_t0", now)  # kept in mid-stage checkpoints: a resumed stage keeps its start
+        self._wall0, self._sim0 = time.time(), now
+        self._steps0 = int(scene.step[0]) if scene is not None else 0
+        self.sink.update(self.record("stage", scene, ctl))
+
+    def tick(self, scene, ctl: dict) -> None:
+        """After a chunk: send a ``tick`` record."""
+        self.sink.update(self.record("tick", scene, ctl))
+
+    def record(self, event: str, scene, ctl: dict) -> dict:
+        """The record now (keys :data:`RECORD_KEYS`; an ETA is ``None`` until there is a rate)."""
+        name = self.names[self.index]
+        now = scene.time if scene is not None else 0.0
+        wall = time.time() - self._wall0
+        steps = (int(scene.step[0]) - self._steps0) if scene is not None else 0
+        sim_rate = (now - self._sim0) / wall if wall > 0 else 0.0
+        stage_time = now - float(ctl.get("_t0", now))
+        plan = self.planned.get(name)
+        stage_left = max(plan - stage_time, 0.0) if plan is not None else 0.0
+        later = sum(self.planned.get(n) or 0.0 for n in self.names[self.index + 1 :])
+        total = sum(self.planned.get(n) or 0.0 for n in self.names)
+        done = sum(self.planned.get(n) or 0.0 for n in self.names[: self.index]) + min(stage_time, plan or 0.0)
+        return dict(
+            event=event, phase=self.phase, stage=name, stage_index=self.index + 1, stages=len(self.names),
+            sim_time=now, stage_time=stage_time, stage_planned=plan, steps_per_s=steps / wall if wall > 0 else 0.0,
+            stage_eta_s=stage_left / sim_rate if sim_rate > 0 and plan is not None else None,
+            run_eta_s=(stage_left + later) / sim_rate if sim_rate > 0 else None,
+            run_fraction=done / total if total > 0 else None,
+        )  # fmt: skip
