@@ -142,3 +142,29 @@ def test_two_overlapping_runs_write_each_run_once(tmp_path, one_point_study):
     with h5py.File(bed / "rows.h5") as fh:
         assert fh["series/row"][()].tolist() == list(range(30))
     assert RunStore(store).state(bed.name) == "done"
+
+
+def test_prepare_bed_on_a_bed_another_process_writes_is_one_line_naming_it(tmp_path):
+    """The issue's case: a second ``prepare-bed`` of the same seed and store is refused before
+    it computes anything (before the lock both wrote the bed's result.h5)."""
+    from typer.testing import CliRunner
+
+    from sleeperstudy.cli.app import app
+    from sleeperstudy.cli.phase_cmds import _config
+    from sleeperstudy.study.graph import run_id
+
+    key = f"bed-{run_id(_config('small', 1), 'bed')}"
+    holder = _hold(tmp_path / key)
+    try:
+        res = CliRunner().invoke(app, ["prepare-bed", "--preset", "small", "--seed", "1", "--store", str(tmp_path)])
+    finally:
+        holder.kill()
+        holder.wait()
+    assert res.exit_code == 2, res.output
+    lines = [line for line in res.output.splitlines() if line.startswith("error:")]
+    assert lines == [
+        f"error: run {key} is being written by host {socket.gethostname()}, pid {holder.pid}, since "
+        + lines[0].split("since ")[1]
+    ]
+    assert lines[0].endswith("; not started twice (--if-busy wait waits for it)")
+    assert sorted(p.name for p in (tmp_path / key).iterdir()) == ["writer.lock"]  # nothing else written
