@@ -183,6 +183,10 @@ def run_local(
     running: dict[Future, tuple[RunNode, int]] = {}
     pending = list(todo)
     pool = new_pool()
+
+    def submit(node: RunNode, t: int) -> Future:
+        return pool.submit(execute_node, node.payload(), root, runners, t, if_busy=if_busy)  # the current pool
+
     try:
         while pending or running:
             free_cores = cores - sum(t for _, t in running.values())
@@ -193,17 +197,11 @@ def run_local(
                 pending.remove(node)
                 reporter.started(node.key, t, resumed=states[node.key] == "interrupted")
                 try:
-                    running[pool.submit(execute_node, node.payload(), root, runners, t, if_busy=if_busy)] = (
-                        node,
-                        t,
-                    )
+                    running[submit(node, t)] = (node, t)
                 except BrokenProcessPool:  # the pool broke between two waits: retry in a fresh one
                     pool.shutdown(wait=True, cancel_futures=True)
                     pool = new_pool()
-                    running[pool.submit(execute_node, node.payload(), root, runners, t, if_busy=if_busy)] = (
-                        node,
-                        t,
-                    )
+                    running[submit(node, t)] = (node, t)
             if not running:
                 break  # the rest is blocked
             done, _ = wait(list(running), timeout=0.5, return_when=FIRST_COMPLETED)
@@ -287,7 +285,7 @@ def run_dask(
     its last checkpoint; a task Dask gives up on is ``interrupted`` and resumes on the next
     ``run``.
     """
-    from distributed import as_completed
+    from distributed import KilledWorker, as_completed
 
     reporter = reporter or NullReporter()
     threads = threads or 1
@@ -320,7 +318,7 @@ def run_dask(
                 outcome.states[key], outcome.errors[key] = "blocked", f"upstream {err.key} failed"
             elif isinstance(err, UpstreamNotDone):
                 outcome.states[key], outcome.errors[key] = "blocked", err.message
-            elif type(err).__name__ == "KilledWorker":  # distributed.KilledWorker: Dask gave up on it
+            elif isinstance(err, KilledWorker):  # Dask gave up on it after allowed-failures worker deaths
                 message = "its Dask workers died (killed?); run again to resume from the checkpoint"
                 outcome.states[key], outcome.errors[key] = "interrupted", message
             else:
