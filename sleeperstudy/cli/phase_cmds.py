@@ -11,10 +11,15 @@ from pathlib import Path
 
 import typer
 
-from .common import Progress, UserError, clean_errors, emit
+from .common import IfBusyOpt, Progress, UserError, busy_policy, clean_errors, emit
 
 
-def _config(preset: str, seed: int, overrides: dict | None = None):
+def _config(preset: str, seed: int, overrides: dict | None = None, shown: dict | None = None):
+    """The run's config from a preset and overrides; a bad value is reported in the unit of the
+    option that gave it (``shown``: field -> :class:`~sleeperstudy.config.field_errors.Shown`)."""
+    from pydantic import ValidationError
+
+    from ..config.field_errors import format_validation_error
     from ..config.models import RunConfig
     from ..config.models import preset as make_preset
 
@@ -26,7 +31,10 @@ def _config(preset: str, seed: int, overrides: dict | None = None):
         for h in head:
             node = node[h]
         node[last] = value
-    return RunConfig.model_validate(base)
+    try:
+        return RunConfig.model_validate(base)
+    except ValidationError as err:
+        raise UserError(format_validation_error(err, shown=shown or {})) from None
 
 
 def _set(path: str, value: str):
@@ -49,20 +57,21 @@ def parse_sets(sets: list[str] | None) -> dict:
 
 
 class _TeeProgress(Progress):
-    """Terminal progress plus the store's progress.json writer."""
+    """Progress on stderr plus the store's progress.json writer."""
 
-    def __init__(self, writer):
-        super().__init__()
+    def __init__(self, key: str, writer, quiet: bool):
+        super().__init__(key, enabled=not quiet)
         self.writer = writer
 
-    def __call__(self, *args):
-        super().__call__(*args)
-        self.writer(*args)
+    def update(self, record: dict) -> None:
+        super().update(record)
+        self.writer.update(record)
 
 
-def run_phase(phase: str, cfg, store_root: Path, quiet: bool = False) -> tuple[dict, str]:
+def run_phase(phase: str, cfg, store_root: Path, quiet: bool = False, if_busy: str = "skip") -> tuple[dict, str]:
     """Run ``phase`` of ``cfg`` (and any missing upstream phase) in the store; returns
-    (summary, run key)."""
+    (summary, run key). A run another process writes raises ``RunBusy`` (``if_busy="skip"``)
+    or is waited for (``"wait"``), with one line naming the holder."""
     from ..protocols import run_bed, run_load, run_placement
     from ..study.graph import RunNode, run_id
     from ..study.store import RunStore
@@ -84,15 +93,18 @@ def run_phase(phase: str, cfg, store_root: Path, quiet: bool = False) -> tuple[d
                 typer.echo(f"{ph}: running {key}" + (" (resuming)" if store.state(key) != "pending" else ""), err=True)
             up = store.run_dir(parent) if parent else None
 
-            def call(folder, writer, ph=ph, up=up):
-                progress = _TeeProgress(writer)
+            def call(folder, writer, ph=ph, up=up, key=key):
+                progress = _TeeProgress(key, writer, quiet)
                 if ph == "bed":
                     return run_bed(cfg, folder, progress=progress)
                 if ph == "placement":
                     return run_placement(cfg, folder, up, progress=progress)
                 return run_load(cfg, folder, up, progress=progress)
 
-            summary = store.run(key, node.spec, call)
+            def waiting(busy):
+                typer.echo(f"waiting: {busy.what}", err=True)
+
+            summary = store.run(key, node.spec, call, if_busy=if_busy, on_wait=waiting)
         parent = key
     return summary, key
 
@@ -103,6 +115,7 @@ def prepare_bed_command(
     store: Path = typer.Option(Path("runs"), "--store", help="run store folder"),
     sets: list[str] = typer.Option(None, "--set", help="override a config field: FIELD=VALUE (repeatable)"),
     threads: int | None = typer.Option(None, "--threads", min=1, help="numba threads"),
+    if_busy: str = IfBusyOpt,
     json_out: bool = typer.Option(False, "--json", help="print the bed statistics as JSON"),
 ):
     """Rain, vibrate, compact and trim a ballast bed; print its statistics."""
@@ -114,7 +127,7 @@ def prepare_bed_command(
             over["numerics.threads"] = threads
         cfg = _config(preset, seed, over)
         t0 = time.time()
-        s, key = run_phase("bed", cfg, store, quiet=json_out)
+        s, key = run_phase("bed", cfg, store, quiet=json_out, if_busy=busy_policy(if_busy))
         interior = s.get("porosity_interior")
         human = (
             f"bed {key} (seed {seed}, {preset}): {s['clumps']} clumps, {s['mass']:.1f} kg, "
@@ -146,22 +159,23 @@ def load_command(
     store: Path = typer.Option(Path("runs"), "--store", help="run store folder"),
     sets: list[str] = typer.Option(None, "--set", help="override a config field: FIELD=VALUE (repeatable)"),
     threads: int | None = typer.Option(None, "--threads", min=1, help="numba threads"),
+    if_busy: str = IfBusyOpt,
     json_out: bool = typer.Option(False, "--json", help="print the summary as JSON"),
 ):
     """Cyclic loading of a placed sleeper; runs the bed and the placement first if missing."""
     with clean_errors():
         if seed < 0:
             raise UserError(f"--seed: {seed} -- must be >= 0")
-        if fmax <= 0:
-            raise UserError(f"--fmax: {fmax} kN -- must be > 0")
         over = parse_sets(sets)
         over["loading.fmax"] = fmax * 1e3
         if cycles is not None:
             over["loading.cycles"] = cycles
         if threads:
             over["numerics.threads"] = threads
-        cfg = _config(preset, seed, over)
-        s, key = run_phase("load", cfg, store, quiet=json_out)
+        from ..config.field_errors import Shown
+
+        cfg = _config(preset, seed, over, shown={"loading.fmax": Shown("--fmax", "kN", 1e3)})
+        s, key = run_phase("load", cfg, store, quiet=json_out, if_busy=busy_policy(if_busy))
 
         def fmt(v, scale=1.0, spec=".1f"):
             return "n/a" if v is None else format(v * scale, spec)

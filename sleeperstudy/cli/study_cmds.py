@@ -13,6 +13,7 @@ from typing import Annotated, Any
 
 import typer
 
+from ..study.lock import BUSY_POLICIES
 from .common import clean_errors
 
 # Test hooks: phase runners and result reader used instead of the real pipeline when set.
@@ -55,6 +56,7 @@ def _runs_table(graph, states: dict[str, str], store) -> list[dict]:
         state = states[node.key]
         action = {"done": "skip", "interrupted": "resume", "running": "busy"}.get(state, "run")
         record = store.status(node.key)
+        progress = (store.progress(node.key) or {}) if state == "running" else {}
         rows.append(
             {
                 "key": node.key,
@@ -65,9 +67,27 @@ def _runs_table(graph, states: dict[str, str], store) -> list[dict]:
                 "points": node.points,
                 "error": record.get("error"),
                 "attempts": record.get("attempts", 0),
+                "seed": node.config.seed,
+                "fmax_kN": node.config.loading.fmax / 1e3 if node.phase == "load" else None,
+                "stage": progress.get("stage"),
+                "stage_index": progress.get("stage_index"),
+                "stages": progress.get("stages"),
+                "eta_s": progress.get("run_eta_s"),
             }
         )
     return rows
+
+
+def _status_tail(row: dict) -> str:
+    """``seed 1, F_max 40 kN, stage 2/2 cyclic, run ETA 5 min 10 s`` (what the run is and where it is)."""
+    from ..study.progress_lines import duration
+
+    parts = [f"seed {row['seed']}"] + ([f"F_max {row['fmax_kN']:g} kN"] if row["fmax_kN"] is not None else [])
+    if row["stage"]:
+        parts.append(f"stage {row['stage_index']}/{row['stages']} {row['stage']}, run ETA {duration(row['eta_s'])}")
+    if row["error"] and row["state"] in ("failed", "interrupted"):
+        parts.append(row["error"])
+    return ", ".join(parts)
 
 
 def run_command(
@@ -82,6 +102,9 @@ def run_command(
     emit_slurm: Annotated[
         Path | None, typer.Option("--emit-slurm", help="write SLURM job-array scripts into DIR, run nothing")
     ] = None,
+    if_busy: Annotated[
+        str, typer.Option("--if-busy", help="a run another process is writing: skip it (and its dependents) or wait")
+    ] = "skip",
     json: JsonOpt = False,
 ) -> None:
     """Run a study: expand it into bed -> placement -> load runs, skip finished ones, resume interrupted ones.
@@ -92,6 +115,8 @@ def run_command(
     from ..study.progress import Reporter
     from ..study.store import RunStore
 
+    if if_busy not in BUSY_POLICIES:
+        _fail(f"--if-busy: {if_busy!r} -- allowed: {', '.join(BUSY_POLICIES)}")
     spec, graph = _load(study)
     runs = RunStore(store)
     states = plan(graph, runs)
@@ -134,11 +159,13 @@ def run_command(
             )
             client = dask_client(scheduler, slurm, local)
             try:
-                outcome = run_dask(graph, runs, client, RUNNERS, threads or ex.threads, reporter)
+                outcome = run_dask(graph, runs, client, RUNNERS, threads or ex.threads, reporter, if_busy)
             finally:
                 client.close()
         else:
-            outcome = run_local(graph, runs, RUNNERS, workers or ex.workers, threads or ex.threads, reporter)
+            outcome = run_local(
+                graph, runs, RUNNERS, workers or ex.workers, threads or ex.threads, reporter, if_busy=if_busy
+            )
     except typer.Exit:
         raise
     except (ExecutorError, OSError, RuntimeError, ValueError) as err:
@@ -160,11 +187,17 @@ def run_command(
 
 def status_command(study: StudyArg = None, store: StoreOpt = Path("runs"), json: JsonOpt = False) -> None:
     """Show the state of every run of a study (pending / running / interrupted / done / failed)."""
+    from ..errors import NotFoundError
     from ..study.executors import plan
     from ..study.store import RunStore
 
     spec, graph = _load(study)
     runs = RunStore(store)
+    if not runs.root.is_dir():
+        try:
+            runs.require_runs()
+        except NotFoundError as err:
+            _fail(str(err))
     states = plan(graph, runs)
     rows = _runs_table(graph, states, runs)
     totals: dict[str, int] = {}
@@ -173,10 +206,10 @@ def status_command(study: StudyArg = None, store: StoreOpt = Path("runs"), json:
     if json:
         _emit({"study": spec.name, "store": str(store), "states": totals, "runs": rows})
         return
-    typer.echo(f"study {spec.name} in {store}: " + ", ".join(f"{v} {k}" for k, v in sorted(totals.items())))
+    empty = "" if runs.keys() else " (the store holds no runs yet)"
+    typer.echo(f"study {spec.name} in {store}: " + ", ".join(f"{v} {k}" for k, v in sorted(totals.items())) + empty)
     for r in rows:
-        tail = f"  {r['error']}" if r["error"] and r["state"] == "failed" else ""
-        typer.echo(f"  {r['state']:<11} {r['key']:<22}{tail}")
+        typer.echo(f"  {r['state']:<11} {r['key']:<22}  {_status_tail(r)}")
 
 
 def report_command(
@@ -193,6 +226,7 @@ def report_command(
     spec, graph = _load(study)
     out = out or Path("reports") / spec.name
     try:
+        RunStore(store).require_runs()
         ds = build_dataset(graph, RunStore(store), read=READER, study=spec)
     except (ValueError, OSError, KeyError) as err:
         _fail(" ".join(str(err).split()))

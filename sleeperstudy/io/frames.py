@@ -15,6 +15,7 @@ import numpy as np
 
 from ..errors import ResultsError
 from . import schema as S
+from .storage import writing
 from .timeseries import open_result
 
 
@@ -31,7 +32,7 @@ def _check_names(arrays: dict, allowed: dict) -> None:
 def write_frame(path: Path, index: int, time: float, label: str, arrays: dict[str, np.ndarray]) -> None:
     """Store frame ``index`` (replacing an earlier one of that number)."""
     _check_names(arrays, S.FRAME_ARRAYS)
-    with open_result(path) as f:
+    with writing(path), open_result(path) as f:
         name = frame_group(index)
         if name in f:
             del f[name]
@@ -45,7 +46,7 @@ def write_frame(path: Path, index: int, time: float, label: str, arrays: dict[st
 def write_frame_static(path: Path, arrays: dict[str, np.ndarray]) -> None:
     """Store what every frame shares (replacing what was there)."""
     _check_names(arrays, S.FRAME_STATIC_ARRAYS)
-    with open_result(path) as f:
+    with writing(path), open_result(path) as f:
         g = f.require_group(S.FRAME_STATIC)
         for key, value in arrays.items():
             if key in g:

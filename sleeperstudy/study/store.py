@@ -11,6 +11,10 @@ A run folder holds
 
 States: ``pending`` (no folder or no status), ``running`` (a live process holds it),
 ``interrupted`` (its process died, or its heartbeat went stale), ``done``, ``failed``.
+
+:meth:`RunStore.run` writes a run only under its writer lock (``writer.lock``,
+:mod:`sleeperstudy.study.lock`): a second writer is refused with the holder's host, pid and
+start time, or waits; after waiting it finds the run done and writes nothing.
 """
 
 from __future__ import annotations
@@ -24,7 +28,10 @@ from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
+from ..errors import NotFoundError, ResultsError, SleeperstudyError, StorageError
+from ..io.storage import writing
 from .graph import canonical_json
+from .lock import RunBusy, RunLock
 
 STATES = ("pending", "running", "interrupted", "done", "failed")
 STATUS_FILE = "status.json"
@@ -40,11 +47,12 @@ def write_json_atomic(path: Path, data: Any, canonical: bool = False) -> None:
     path = Path(path)
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     text = canonical_json(data) if canonical else json.dumps(data, indent=2, sort_keys=True, allow_nan=True)
-    with open(tmp, "w", encoding="utf-8") as fh:
-        fh.write(text + "\n")
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
+    with writing(path, tmp):
+        with open(tmp, "w", encoding="utf-8") as fh:
+            fh.write(text + "\n")
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
 
 
 def _read_json(path: Path) -> dict | None:
@@ -72,7 +80,8 @@ def jsonable(obj: Any) -> Any:
 def one_line(err: BaseException) -> str:
     """An exception as the one line a ``failed`` status records."""
     text = " ".join(str(err).split()) or type(err).__name__
-    return f"{type(err).__name__}: {text}" if not isinstance(err, RuntimeError | ValueError) else text
+    plain = isinstance(err, RuntimeError | ValueError | SleeperstudyError)
+    return text if plain else f"{type(err).__name__}: {text}"
 
 
 def _pid_alive(pid: int) -> bool:
@@ -130,25 +139,41 @@ class RunStore:
         self._mark(key, "running", attempts=int(previous.get("attempts", 0)) + 1)
         return folder
 
-    def run(self, key: str, spec: dict, fn: Callable[[Path, ProgressWriter], dict | None]) -> dict:
+    def run(
+        self,
+        key: str,
+        spec: dict,
+        fn: Callable[[Path, ProgressWriter], dict | None],
+        if_busy: str = "skip",
+        on_wait: Callable[[RunBusy], None] | None = None,
+    ) -> dict:
         """Run ``fn(folder, progress)`` under the store's protocol; its summary (JSON values).
 
-        :meth:`begin`, then ``fn`` with a :class:`ProgressWriter` on the run folder; a clean
+        Takes the run's writer lock (``if_busy``: ``skip`` raises :class:`RunBusy` while
+        another process writes the run, ``wait`` waits for it, calling ``on_wait`` once);
+        a run found done under the lock is not run again (its summary is returned). Then
+        :meth:`begin`, and ``fn`` with a :class:`ProgressWriter` on the run folder; a clean
         stop (Ctrl-C, ``SystemExit``) marks the run ``interrupted`` and an exception ``failed``
         with a one-line reason (both re-raised); otherwise :meth:`finish` with the summary.
         """
-        folder = self.begin(key, spec)
-        try:
-            summary = fn(folder, ProgressWriter(folder))
-        except (KeyboardInterrupt, SystemExit):
-            self.interrupt(key)
-            raise
-        except Exception as err:
-            self.fail(key, one_line(err))
-            raise
-        summary = jsonable(summary or {})
-        self.finish(key, summary)
-        return summary
+        with RunLock(self.run_dir(key), key).acquire(if_busy, on_wait=on_wait):
+            if self.state(key) == "done":  # finished by the writer this one waited for
+                return self.summary(key) or {}
+            folder = self.begin(key, spec)
+            try:
+                summary = fn(folder, ProgressWriter(folder))
+            except (KeyboardInterrupt, SystemExit):
+                self._mark_if_possible(key, "interrupted")
+                raise
+            except StorageError as err:  # resumable once the disk is fixed; the marker may not be writable
+                self._mark_if_possible(key, "interrupted", error=one_line(err))
+                raise
+            except Exception as err:
+                self._mark_if_possible(key, "failed", error=one_line(err))
+                raise
+            summary = jsonable(summary or {})
+            self.finish(key, summary)
+            return summary
 
     def finish(self, key: str, summary: dict) -> None:
         """Write ``summary.json``, then (last) the ``done`` status."""
@@ -177,11 +202,28 @@ class RunStore:
         """Latest progress record of a running run."""
         return _read_json(self.run_dir(key) / PROGRESS_FILE)
 
+    def require_runs(self) -> None:
+        """Raise one line for a store that does not exist (:class:`NotFoundError`: a wrong
+        ``--store``?) or holds no run yet (:class:`ResultsError`: nothing was run there)."""
+        if not self.root.is_dir():
+            raise NotFoundError(f"store: {str(self.root)!r} does not exist -- check --store (no run was written there)")
+        if not self.keys():
+            raise ResultsError(
+                f"store: {str(self.root)!r} holds no runs yet -- run `sleeperstudy run` with --store {self.root} first"
+            )
+
     def keys(self) -> list[str]:
         """Every run folder in the store."""
         if not self.root.is_dir():
             return []
         return sorted(p.name for p in self.root.iterdir() if (p / SPEC_FILE).exists())
+
+    def _mark_if_possible(self, key: str, state: str, **extra: Any) -> None:
+        """Record a failure unless the store itself refuses (its own error is the one to report)."""
+        try:
+            self._mark(key, state, **extra)
+        except StorageError:
+            pass
 
     def _mark(self, key: str, state: str, **extra: Any) -> None:
         folder = self.run_dir(key)
@@ -226,7 +268,19 @@ class ProgressWriter:
         if now - self._last < self.every and (fraction is None or fraction < 1.0):
             return
         self._last = now
+        self._write({"fraction": fraction, "message": message, "time": now})
+
+    def update(self, record: Mapping[str, Any]) -> None:
+        """A phase's progress record (sleeperstudy.protocols.progress): written at every
+        stage start and at most every ``every`` s in between, so ``status`` shows stage and ETA."""
+        now = time.time()
+        if record.get("event") != "stage" and now - self._last < self.every:
+            return
+        self._last = now
+        self._write(dict(record, fraction=record.get("run_fraction"), message=record.get("stage", ""), time=now))
+
+    def _write(self, data: dict) -> None:
         try:
-            write_json_atomic(self.path, {"fraction": fraction, "message": message, "time": now})
+            write_json_atomic(self.path, jsonable(data))
         except OSError:
-            pass
+            pass  # the heartbeat is best effort; a full disk is reported by the phase's own writes
