@@ -16,7 +16,7 @@ def _add_force_and_moment(f0, f1, f2, t0, t1, t2, g0, g1, g2, a0, a1, a2):
 
 
 @jit
-def _gather_pairs(s, X0, X1, X2, start, tstart, tpair, pforce, ppoint, povl):
+def _gather_pairs(s, X0, X1, X2, start, tstart, tpair, pforce, ppoint):
     """Force and torque about the body centre X of sphere s's pair contacts, rows (where s
     is i) then transpose rows (where s is j, force negated)."""
     f0 = 0.0
@@ -30,15 +30,17 @@ def _gather_pairs(s, X0, X1, X2, start, tstart, tpair, pforce, ppoint, povl):
         q_hi = start[s + 1] if side == 0 else tstart[s + 1]
         sign = 1.0 if side == 0 else -1.0
         for q in range(q_lo, q_hi):
+            # no test for contact: a listed pair out of contact holds a zero force (set when
+            # it opens), and summing its zeros is cheaper than a branch that is taken half
+            # the time at random
             p = q if side == 0 else tpair[q]
-            if povl[p] > 0.0:
-                g0 = sign * pforce[p, 0]
-                g1 = sign * pforce[p, 1]
-                g2 = sign * pforce[p, 2]
-                a0 = ppoint[p, 0] - X0
-                a1 = ppoint[p, 1] - X1
-                a2 = ppoint[p, 2] - X2
-                f0, f1, f2, t0, t1, t2 = _add_force_and_moment(f0, f1, f2, t0, t1, t2, g0, g1, g2, a0, a1, a2)
+            g0 = sign * pforce[p, 0]
+            g1 = sign * pforce[p, 1]
+            g2 = sign * pforce[p, 2]
+            a0 = ppoint[p, 0] - X0
+            a1 = ppoint[p, 1] - X1
+            a2 = ppoint[p, 2] - X2
+            f0, f1, f2, t0, t1, t2 = _add_force_and_moment(f0, f1, f2, t0, t1, t2, g0, g1, g2, a0, a1, a2)
     return f0, f1, f2, t0, t1, t2
 
 
@@ -127,7 +129,6 @@ def _sphere_block(lo, hi, bodies, spheres, pairs, walls, mats, dt, xi, model, la
     tpair = pairs.tpair
     pforce = pairs.force
     ppoint = pairs.point
-    povl = pairs.overlap
     wpos = walls.pos
     wvel = walls.vel
     wnormal = walls.normal
@@ -146,7 +147,7 @@ def _sphere_block(lo, hi, bodies, spheres, pairs, walls, mats, dt, xi, model, la
     for s in range(lo, hi):
         b = sbody[s]
         X0, X1, X2 = bpos[b, 0], bpos[b, 1], bpos[b, 2]
-        f0, f1, f2, t0, t1, t2 = _gather_pairs(s, X0, X1, X2, start, tstart, tpair, pforce, ppoint, povl)
+        f0, f1, f2, t0, t1, t2 = _gather_pairs(s, X0, X1, X2, start, tstart, tpair, pforce, ppoint)
         # walls
         r = radius[s]
         x0, x1, x2 = pos[s, 0], pos[s, 1], pos[s, 2]
