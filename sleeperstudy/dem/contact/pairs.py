@@ -58,7 +58,9 @@ def _pair_block(lo, hi, bodies, spheres, pairs, mats, dt, xi, model, law):
             d2 = pos[j, 2] - xi2
             dist2 = d0 * d0 + d1 * d1 + d2 * d2
             reach = r_i + r_j
-            if dist2 >= reach * reach:
+            # out of contact, or touching to round-off only (the overlap would be 0): an open
+            # pair holds no force, which the sphere totals rely on (they sum every listed pair)
+            if dist2 >= reach * reach or not reach - math.sqrt(dist2) > 0.0:
                 if povl[p] != 0.0 or fs[p, 0] != 0.0 or fs[p, 1] != 0.0 or fs[p, 2] != 0.0:
                     # the opening contact's shear spring is dropped: its energy is dissipated
                     fs2 = fs[p, 0] * fs[p, 0] + fs[p, 1] * fs[p, 1] + fs[p, 2] * fs[p, 2]
