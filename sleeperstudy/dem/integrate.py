@@ -19,8 +19,9 @@ from .state import P_DAMPING, P_DT, P_E_DAMP, P_GX, P_GY, P_GZ
 
 @jit
 def sign(x):
-    """+1, -1 or 0 (the local damping's sign; also used by dem.advance_sleeper)."""
-    return 1.0 if x > 0.0 else (-1.0 if x < 0.0 else 0.0)
+    """+1, -1 or 0 (the local damping's sign; also used by dem.advance_sleeper). Written
+    without a branch: the sign of a damped body's acceleration is a coin toss per step."""
+    return np.float64(x > 0.0) - np.float64(x < 0.0)
 
 
 @jit
