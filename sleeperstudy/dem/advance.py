@@ -4,11 +4,34 @@ A scene calls the loop for what it contains; this one is the ballast scene (sphe
 clumps, walls). Other loops (sleeper only, coupled) reuse the same stage kernels.
 """
 
-from ._jit import jit
+import numpy as np
+
+from ._jit import BLOCK, dual, jit, prange
 from .contact.pairs import pair_forces, pair_forces_serial
-from .contact.sphere_totals import sphere_forces, sphere_forces_serial
-from .integrate import integrate_bodies, integrate_bodies_serial
-from .state import NONFINITE, OK, OVERLAP, P_DT, P_MAX_OVERLAP, P_SKIN, P_V_LIMIT, REBUILD, SPEED
+from .contact.sphere_totals import sphere_block
+from .integrate import integrate_block
+from .state import (
+    FAMILY_WALL,
+    L_MODEL,
+    NONFINITE,
+    OK,
+    OVERLAP,
+    P_DAMPING,
+    P_DT,
+    P_E_DAMP,
+    P_E_SLIP,
+    P_E_VISC,
+    P_E_WALLS,
+    P_GX,
+    P_GY,
+    P_GZ,
+    P_MAX_OVERLAP,
+    P_SKIN,
+    P_V_LIMIT,
+    P_XI,
+    REBUILD,
+    SPEED,
+)  # fmt: skip
 from .walls import move_walls, move_walls_checked, sum_wall_forces
 
 
@@ -27,6 +50,50 @@ def check_step(worst_overlap, disp2, speed, bad, params):
     return OK
 
 
+def _totals_and_bodies(bodies, spheres, pairs, walls, mats, params, laws):
+    """Sphere totals (dem.contact.sphere_totals) and integration (dem.integrate) fused per
+    block of bodies: a block's sphere forces are summed, then its bodies moved while those
+    forces are still in cache, in one parallel region instead of two. Every body's arithmetic
+    is that of the two stages run one after the other (a sphere's wall contacts read only its
+    own body, which no other block moves). The ledger is summed in block order. Returns
+    (largest wall overlap / R, max displacement^2 since the last rebuild, max speed, any
+    non-finite)."""
+    dt = params[P_DT]
+    xi = params[P_XI]
+    lam = params[P_DAMPING]
+    g0, g1, g2 = params[P_GX], params[P_GY], params[P_GZ]
+    law = laws[FAMILY_WALL]
+    model = int(law[L_MODEL])
+    first = bodies.first_sphere
+    nb = bodies.mass.shape[0]
+    nblocks = (nb + BLOCK - 1) // BLOCK
+    worst = 0.0
+    disp2_max = 0.0
+    speed_max = 0.0
+    bad = 0
+    work = np.zeros((nblocks, 4))
+    for c in prange(nblocks):
+        lo = c * BLOCK
+        hi = min(nb, lo + BLOCK)
+        w, work[c, 0], work[c, 1], work[c, 2] = sphere_block(
+            first[lo], first[hi], bodies, spheres, pairs, walls, mats, dt, xi, model, law
+        )
+        d2, sp, nf, work[c, 3] = integrate_block(lo, hi, bodies, spheres, dt, lam, g0, g1, g2)
+        worst = max(worst, w)
+        disp2_max = max(disp2_max, d2)
+        speed_max = max(speed_max, sp)
+        bad = max(bad, nf)
+    for c in range(nblocks):
+        params[P_E_SLIP] += work[c, 0]
+        params[P_E_VISC] += work[c, 1]
+        params[P_E_WALLS] += work[c, 2]
+        params[P_E_DAMP] += work[c, 3]
+    return worst, disp2_max, speed_max, bad
+
+
+totals_and_bodies, totals_and_bodies_serial = dual(_totals_and_bodies)
+
+
 @jit
 def advance_ballast(bodies, spheres, pairs, walls, mats, params, laws, clock, step, max_steps, t_end, parallel):
     """Up to ``max_steps`` steps or until t_end; returns (status, steps done, worst overlap).
@@ -43,12 +110,11 @@ def advance_ballast(bodies, spheres, pairs, walls, mats, params, laws, clock, st
         move_walls_checked(spheres, walls, clock[0], params[P_SKIN])
         if parallel:
             ov = pair_forces(bodies, spheres, pairs, mats, params, laws)
-            ov = max(ov, sphere_forces(bodies, spheres, pairs, walls, mats, params, laws))
-            disp2, speed, bad = integrate_bodies(bodies, spheres, params)
+            ov_w, disp2, speed, bad = totals_and_bodies(bodies, spheres, pairs, walls, mats, params, laws)
         else:
             ov = pair_forces_serial(bodies, spheres, pairs, mats, params, laws)
-            ov = max(ov, sphere_forces_serial(bodies, spheres, pairs, walls, mats, params, laws))
-            disp2, speed, bad = integrate_bodies_serial(bodies, spheres, params)
+            ov_w, disp2, speed, bad = totals_and_bodies_serial(bodies, spheres, pairs, walls, mats, params, laws)
+        ov = max(ov, ov_w)
         clock[0] += dt
         step[0] += 1
         n += 1

@@ -57,7 +57,7 @@ def _rotor_step(q0, q1, q2, q3, L0, L1, L2, iI0, iI1, iI2, axis, h):
 
 
 @jit
-def _integrate_block(lo, hi, bodies, spheres, dt, lam, g0, g1, g2):
+def integrate_block(lo, hi, bodies, spheres, dt, lam, g0, g1, g2):
     """Bodies lo .. hi-1; returns (their spheres' max displacement^2, max speed, non-finite,
     energy removed by local damping this step [J]).
 
@@ -198,7 +198,7 @@ def _integrate_bodies(bodies, spheres, params):
     damp = np.zeros(nblocks)
     for c in prange(nblocks):
         lo = c * BLOCK
-        d2, sp, nf, damp[c] = _integrate_block(lo, min(nb, lo + BLOCK), bodies, spheres, dt, lam, g0, g1, g2)
+        d2, sp, nf, damp[c] = integrate_block(lo, min(nb, lo + BLOCK), bodies, spheres, dt, lam, g0, g1, g2)
         disp2_max = max(disp2_max, d2)
         speed_max = max(speed_max, sp)
         bad = max(bad, nf)

@@ -110,7 +110,7 @@ def _wall_contact(s, w, b, r, x0, x1, x2, X0, X1, X2, E_s, nu_s, mu_s, bvel, bom
 
 
 @jit
-def _sphere_block(lo, hi, bodies, spheres, pairs, walls, mats, dt, xi, model, law):
+def sphere_block(lo, hi, bodies, spheres, pairs, walls, mats, dt, xi, model, law):
     """Totals for spheres lo .. hi-1 with wall law ``model``, ``law`` (dem.contact.law);
     returns (largest wall overlap / R, slip work, viscous work, work done by the walls) of
     their wall contacts [-, J, J, J]."""
@@ -199,7 +199,7 @@ def _sphere_forces(bodies, spheres, pairs, walls, mats, params, laws):
     worst = 0.0
     work = np.zeros((nblocks, 3))
     for c in prange(nblocks):
-        w, work[c, 0], work[c, 1], work[c, 2] = _sphere_block(
+        w, work[c, 0], work[c, 1], work[c, 2] = sphere_block(
             c * BLOCK, min(ns, (c + 1) * BLOCK), bodies, spheres, pairs, walls, mats, dt, xi, model, law
         )
         worst = max(worst, w)
