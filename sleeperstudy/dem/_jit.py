@@ -44,13 +44,20 @@ def _source_keyed_cache_dir() -> None:
 
 _source_keyed_cache_dir()
 
-# numba's own order is tbb, omp, workqueue. Under TBB a parallel region costs milliseconds
-# when the cores are shared (docs/benchmarks.md, "Threading layer"), so TBB comes last here.
-# A user's NUMBA_THREADING_LAYER or NUMBA_THREADING_LAYER_PRIORITY wins.
-THREADING_LAYER_PRIORITY = ["omp", "workqueue", "tbb"]
+# The threading layer, chosen by measurement (docs/benchmarks.md, "Threading layer"): OpenMP,
+# its idle threads spinning for a short while only (GOMP_SPINCOUNT 10000, a few microseconds:
+# enough to bridge the serial gaps inside a step), then sleeping. Bench bed, 2 threads: 7 %
+# below OpenMP's default spinning on an idle machine, 1.4x its rate when another process holds
+# a core (spinning threads then steal the core from the thread that has work). TBB comes next
+# (as robust, rarely installed), numba's workqueue last (slowest on two threads). A user's
+# NUMBA_THREADING_LAYER, NUMBA_THREADING_LAYER_PRIORITY, OMP_WAIT_POLICY or GOMP_SPINCOUNT wins.
+THREADING_LAYER_PRIORITY = ["omp", "tbb", "workqueue"]
+OMP_SPIN = {"OMP_WAIT_POLICY": "ACTIVE", "GOMP_SPINCOUNT": "10000"}
 
 
 def _prefer_threading_layer() -> None:
+    if not any(os.environ.get(k) for k in OMP_SPIN):  # read when numba starts its OpenMP pool
+        os.environ.update(OMP_SPIN)
     if os.environ.get("NUMBA_THREADING_LAYER") or os.environ.get("NUMBA_THREADING_LAYER_PRIORITY"):
         return
     numba.config.THREADING_LAYER_PRIORITY = list(THREADING_LAYER_PRIORITY)
@@ -67,7 +74,9 @@ def threading_info() -> dict:
         layer = numba.config.THREADING_LAYER
         if layer == "default":
             layer = "first available of " + ",".join(numba.config.THREADING_LAYER_PRIORITY)
-    return {"threading_layer": layer, "threads": numba.get_num_threads()}
+    return {"threading_layer": layer, "threads": numba.get_num_threads(),
+            "omp_wait_policy": os.environ.get("OMP_WAIT_POLICY", ""),
+            "gomp_spincount": os.environ.get("GOMP_SPINCOUNT", "")}  # fmt: skip
 
 
 _FLAGS = {"cache": True, "error_model": "numpy", "nogil": True}

@@ -92,4 +92,6 @@ def test_small_scenes_use_no_worker_thread_while_forced_parallel_ones_do(monkeyp
     run = _small_runs()
     assert _worker_ticks_while(run) <= 1  # one clock tick (10 ms) of slack for thread bookkeeping
     monkeypatch.setattr(engine, "PARALLEL_MIN_SPHERES", 0)  # the control: same scenes, parallel kernels
-    assert _worker_ticks_while(run) >= 5
+    # twice the work, and a low bar: under TBB with the other core busy the calling thread
+    # steals most of the work (measured: 2 ticks for one run), idle it is tens of ticks
+    assert _worker_ticks_while(lambda: (run(), run())) >= 3
