@@ -25,19 +25,19 @@ def sign(x):
 
 
 @jit
-def _rotor_step(q0, q1, q2, q3, L0, L1, L2, iI0, iI1, iI2, axis, h):
+def _rotor_step(q0, q1, q2, q3, L0, L1, L2, I0, I1, I2, axis, h):
     """Flow of the part L_axis^2 / (2 I_axis) of the rotor Hamiltonian for time h: a
     rotation about the principal axis by phi = h L_axis / I_axis; a world-fixed L appears
     turned by -phi in the body frame. The angle enters through its rational (Cayley)
     half-angle form, t = tan(phi'/4) = phi/4, which keeps the map exactly orthogonal and
     time-reversible with no trigonometric calls (phi' = phi (1 - phi^2/48 + ...); phi is
-    ~1e-4 here). iI: the inverse principal moments. Scalars in and out."""
+    ~1e-4 here). Scalars in and out."""
     if axis == 0:
-        phi = h * L0 * iI0
+        phi = h * L0 / I0
     elif axis == 1:
-        phi = h * L1 * iI1
+        phi = h * L1 / I1
     else:
-        phi = h * L2 * iI2
+        phi = h * L2 / I2
     if phi == 0.0:
         return q0, q1, q2, q3, L0, L1, L2
     t = 0.25 * phi
@@ -100,11 +100,10 @@ def integrate_block(lo, hi, bodies, spheres, dt, lam, g0, g1, g2):
             T1 += storque[s, 1]
             T2 += storque[s, 2]
         mask = blocked[b]
-        inv_m = 1.0 / m  # divisions dominate the step: one per body, not one per component
         for k in range(3):
             if mask & (1 << k):
                 continue
-            a = (F0 if k == 0 else (F1 if k == 1 else F2)) * inv_m
+            a = (F0 if k == 0 else (F1 if k == 1 else F2)) / m
             v = vel[b, k]
             if lam > 0.0:
                 a_free = a
@@ -126,22 +125,22 @@ def integrate_block(lo, hi, bodies, spheres, dt, lam, g0, g1, g2):
                 T1 *= 1.0 - lam * sign(T1 * omega[b, 1])
                 T2 *= 1.0 - lam * sign(T2 * omega[b, 2])
                 dT0, dT1, dT2 = T0 - dT0, T1 - dT1, T2 - dT2
-            iI0, iI1, iI2 = 1.0 / inertia[b, 0], 1.0 / inertia[b, 1], 1.0 / inertia[b, 2]
+            I0, I1, I2 = inertia[b, 0], inertia[b, 1], inertia[b, 2]
             tb0, tb1, tb2 = rotate4(q0, -q1, -q2, -q3, T0, T1, T2)
             L0 = angmom[b, 0] + tb0 * dt
             L1 = angmom[b, 1] + tb1 * dt
             L2 = angmom[b, 2] + tb2 * dt
             h = 0.5 * dt
-            q0, q1, q2, q3, L0, L1, L2 = _rotor_step(q0, q1, q2, q3, L0, L1, L2, iI0, iI1, iI2, 0, h)
-            q0, q1, q2, q3, L0, L1, L2 = _rotor_step(q0, q1, q2, q3, L0, L1, L2, iI0, iI1, iI2, 1, h)
-            q0, q1, q2, q3, L0, L1, L2 = _rotor_step(q0, q1, q2, q3, L0, L1, L2, iI0, iI1, iI2, 2, dt)
-            q0, q1, q2, q3, L0, L1, L2 = _rotor_step(q0, q1, q2, q3, L0, L1, L2, iI0, iI1, iI2, 1, h)
-            q0, q1, q2, q3, L0, L1, L2 = _rotor_step(q0, q1, q2, q3, L0, L1, L2, iI0, iI1, iI2, 0, h)
-            inv_nq = 1.0 / math.sqrt(q0 * q0 + q1 * q1 + q2 * q2 + q3 * q3)
-            q0 *= inv_nq
-            q1 *= inv_nq
-            q2 *= inv_nq
-            q3 *= inv_nq
+            q0, q1, q2, q3, L0, L1, L2 = _rotor_step(q0, q1, q2, q3, L0, L1, L2, I0, I1, I2, 0, h)
+            q0, q1, q2, q3, L0, L1, L2 = _rotor_step(q0, q1, q2, q3, L0, L1, L2, I0, I1, I2, 1, h)
+            q0, q1, q2, q3, L0, L1, L2 = _rotor_step(q0, q1, q2, q3, L0, L1, L2, I0, I1, I2, 2, dt)
+            q0, q1, q2, q3, L0, L1, L2 = _rotor_step(q0, q1, q2, q3, L0, L1, L2, I0, I1, I2, 1, h)
+            q0, q1, q2, q3, L0, L1, L2 = _rotor_step(q0, q1, q2, q3, L0, L1, L2, I0, I1, I2, 0, h)
+            nq = math.sqrt(q0 * q0 + q1 * q1 + q2 * q2 + q3 * q3)
+            q0 /= nq
+            q1 /= nq
+            q2 /= nq
+            q3 /= nq
             quat[b, 0] = q0
             quat[b, 1] = q1
             quat[b, 2] = q2
@@ -150,7 +149,7 @@ def integrate_block(lo, hi, bodies, spheres, dt, lam, g0, g1, g2):
             angmom[b, 1] = L1
             angmom[b, 2] = L2
             w_old0, w_old1, w_old2 = omega[b, 0], omega[b, 1], omega[b, 2]
-            omega[b, 0], omega[b, 1], omega[b, 2] = rotate4(q0, q1, q2, q3, L0 * iI0, L1 * iI1, L2 * iI2)
+            omega[b, 0], omega[b, 1], omega[b, 2] = rotate4(q0, q1, q2, q3, L0 / I0, L1 / I1, L2 / I2)
             p_d = dT0 * (w_old0 + omega[b, 0]) + dT1 * (w_old1 + omega[b, 1]) + dT2 * (w_old2 + omega[b, 2])
             damp -= 0.5 * p_d * dt
         vx, vy, vz = vel[b, 0], vel[b, 1], vel[b, 2]

@@ -10,7 +10,7 @@ import numpy as np
 
 from ..dem._jit import set_threads
 from ..dem.links import load_signal
-from ..dem.state import ramp_signal
+from ..dem.state import P_DT, ramp_signal
 from ..scene.edit import remove_bodies
 from ..scene.engine import Scene
 from ..sleeper.mesh import THESIS, SleeperMesh, prism_mesh
@@ -57,7 +57,7 @@ def time_loaded(scene: Scene, model: SleeperModel, steps: int, thread_counts, f_
         run_coupled(sc, mo, steps=20)  # warm-up
         t0 = sc.time
         f_seat = float(load_signal(t0, mo.loads.signal))
-        railhead_loads(mo, -RAIL_X, RAIL_X, ramp_signal(f_seat, 0.5 * f_total, t0, t0 + steps * sc.params[0]))
+        railhead_loads(mo, -RAIL_X, RAIL_X, ramp_signal(f_seat, 0.5 * f_total, t0, t0 + steps * sc.params[P_DT]))
         contacts0 = mo.contact_count
         r0 = int(sc.rebuilds[0])
         t = time.perf_counter()

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..dem.state import WALL_FLOOR, WALL_X_MAX, WALL_X_MIN, WALL_Y_MAX, WALL_Y_MIN, Bodies, Spheres
+from ..dem.state import DT_SAFETY, WALL_FLOOR, WALL_X_MAX, WALL_X_MIN, WALL_Y_MAX, WALL_Y_MIN, Bodies, Spheres
 from ..scene import engine
 from ..scene.assemble import box_walls, make_walls
 from ..scene.edit import remove_bodies
@@ -46,7 +46,7 @@ def tiled_bed(scene: Scene, copies: int) -> Scene:
     spheres = Spheres(**fields)
     walls = make_walls(box_walls(copies * length, width, height, mat), spheres.radius.size)
     out = engine.new_scene(bodies, spheres, walls, scene.mats.copy(), scene.params.copy(),
-                           safety=float(scene.dt_info[0]))  # fmt: skip
+                           safety=float(scene.dt_info[DT_SAFETY]))  # fmt: skip
     out.laws = scene.laws.copy()
     return out
 

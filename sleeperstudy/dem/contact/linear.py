@@ -65,16 +65,16 @@ def shear_and_normal(fs0, fs1, fs2, n0, n1, n2, dv0, dv1, dv2, spin_n, overlap, 
     Yade's cap (|fs_trial| - cap) / ks misses the energy released when the cap falls), and
     by the dashpot, cn v_n^2 dt, both >= 0 [J].
     """
-    # 1. frame rotation (one square root and one division: they dominate a contact's cost)
-    old2 = fs0 * fs0 + fs1 * fs1 + fs2 * fs2
-    if old2 > 0.0:
+    # 1. frame rotation
+    old = math.sqrt(fs0 * fs0 + fs1 * fs1 + fs2 * fs2)
+    if old > 0.0:
         p = fs0 * n0 + fs1 * n1 + fs2 * n2
         fs0 -= p * n0
         fs1 -= p * n1
         fs2 -= p * n2
-        new2 = fs0 * fs0 + fs1 * fs1 + fs2 * fs2
-        if new2 > 0.0:
-            s = math.sqrt(old2 / new2)
+        new = math.sqrt(fs0 * fs0 + fs1 * fs1 + fs2 * fs2)
+        if new > 0.0:
+            s = old / new
             fs0 *= s
             fs1 *= s
             fs2 *= s
@@ -83,9 +83,8 @@ def shear_and_normal(fs0, fs1, fs2, n0, n1, n2, dv0, dv1, dv2, spin_n, overlap, 
             # rotation by a' = 2 atan(a/2) ~ a (1 - a^2/12) in rational form: exactly
             # orthogonal, no trigonometric calls (a ~ 1e-5 rad per step)
             hh = 0.25 * a * a
-            inv = 1.0 / (1.0 + hh)
-            c = (1.0 - hh) * inv
-            sn = a * inv
+            c = (1.0 - hh) / (1.0 + hh)
+            sn = a / (1.0 + hh)
             # fs is perpendicular to n: R fs = fs cos a + (n x fs) sin a
             x0 = n1 * fs2 - n2 * fs1
             x1 = n2 * fs0 - n0 * fs2

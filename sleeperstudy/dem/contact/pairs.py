@@ -73,8 +73,7 @@ def _pair_block(lo, hi, bodies, spheres, pairs, mats, dt, xi, model, law):
                 continue
             dist = math.sqrt(dist2)
             overlap = reach - dist
-            inv_dist = 1.0 / dist
-            n0, n1, n2 = d0 * inv_dist, d1 * inv_dist, d2 * inv_dist
+            n0, n1, n2 = d0 / dist, d1 / dist, d2 / dist
             lever = r_i - 0.5 * overlap
             c0 = xi0 + lever * n0
             c1 = xi1 + lever * n1
