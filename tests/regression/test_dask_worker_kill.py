@@ -19,6 +19,7 @@ TESTS = Path(__file__).parents[1]
 sys.path.insert(0, str(TESTS))
 from phase_configs import tiny_config  # noqa: E402
 
+from sleeperstudy.config.models import RunConfig  # noqa: E402
 from sleeperstudy.protocols import run_bed  # noqa: E402
 from sleeperstudy.study.executors import run_dask  # noqa: E402
 from sleeperstudy.study.graph import RunGraph, RunNode, run_id  # noqa: E402
@@ -39,17 +40,23 @@ def _kill_when_settling(store: RunStore, key: str, pid: int, timeout: float = 30
     simulated time the bed had reached."""
     end = time.time() + timeout
     while time.time() < end:
+        if (store.status(key) or {}).get("state") == "done":
+            break  # finished before the kill: fail now, not after the timeout
         progress = store.progress(key) or {}
         if (store.run_dir(key) / "resume.h5").exists() and progress.get("stage") == "settle":
             if progress.get("stage_time", 0.0) > 0.05:
                 os.kill(pid, signal.SIGKILL)
                 return float(progress["stage_time"])
-        time.sleep(0.2)
-    raise AssertionError("the bed never reached the settling stage")
+        time.sleep(0.05)
+    raise AssertionError("the bed was not caught in its settling stage")
 
 
 def test_a_worker_killed_mid_bed_is_resumed_bit_identically(tmp_path, monkeypatch):
-    cfg = tiny_config(1)
+    d = tiny_config(1).model_dump()
+    # settle to the time limit (0.8 s), not to rest: the tiny bed takes seconds of wall time
+    # now, and the kill must land inside the settling stage
+    d["rainfall"]["settle_ke_per_clump"] = 1e-12
+    cfg = RunConfig.model_validate(d)
     node = RunNode("bed", run_id(cfg, "bed"), cfg)
     graph = RunGraph({node.key: node}, [])
     monkeypatch.setenv("PYTHONPATH", str(TESTS.parent))
