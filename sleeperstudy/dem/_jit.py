@@ -89,6 +89,12 @@ def jit(fn):
     return numba.njit(**_FLAGS)(fn)
 
 
+def inlined(fn):
+    """Serial kernel that numba inlines into its callers' code (a loop LLVM is to vectorise
+    must not call out)."""
+    return numba.njit(inline="always", **_FLAGS)(fn)
+
+
 def pjit(fn):
     """Parallel kernel: its ``prange`` loops are owner-computes (no shared writes)."""
     return numba.njit(parallel=True, **_FLAGS)(fn)

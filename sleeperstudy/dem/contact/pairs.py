@@ -9,9 +9,10 @@ import math
 
 import numpy as np
 
-from .._jit import BLOCK, dual, jit, prange, specialised
+from .._jit import BLOCK, dual, jit, prange
 from ..state import FAMILY_PAIR, L_MODEL, M_E, M_MU, M_NU, P_DT, P_E_PLASTIC, P_E_SLIP, P_E_VISC, P_XI
-from .law import LINEAR, SCALED, _hertzian, released_energy, released_energy_linear, respond, respond_linear
+from .law import LINEAR, SCALED, _hertzian, released_energy, respond
+from .pairs_batched import pair_block_batched
 
 # False in the block compiled for the laws without damage (_pair_block_linear): its damage
 # branches and the Hertzian laws' code compile away (docs/benchmarks.md: they cost the
@@ -173,8 +174,6 @@ def _pair_forces(bodies, spheres, pairs, mats, params, laws):
     return worst
 
 
-_pair_block_linear = jit(
-    specialised(_pair_block.py_func, "_linear", HERTZIAN=False, respond=respond_linear,
-                released_energy=released_energy_linear)
-)  # fmt: skip
+# the laws without damage run the batched block: same arithmetic, the law as SIMD code
+_pair_block_linear = pair_block_batched
 pair_forces, pair_forces_serial = dual(_pair_forces)
