@@ -9,14 +9,15 @@ import math
 
 import numpy as np
 
-from .._jit import BLOCK, dual, jit, prange
+from .._jit import BLOCK, dual, jit, prange, specialised
 from ..state import FAMILY_PAIR, L_MODEL, M_E, M_MU, M_NU, P_DT, P_E_PLASTIC, P_E_SLIP, P_E_VISC, P_XI
-from .law import LINEAR, SCALED, _hertzian, released_energy, respond
+from .law import LINEAR, SCALED, _hertzian, released_energy, released_energy_linear, respond, respond_linear
 from .pairs_batched import pair_block_batched
 
 # False in the block compiled for the laws without damage (_pair_block_linear): its damage
 # branches and the Hertzian laws' code compile away (docs/benchmarks.md: they cost the
-# linear law 8 ns per sphere-step when compiled in)
+# linear law 8 ns per sphere-step when compiled in). The linear law itself runs the batched
+# twin of that block (dem.contact.pairs_batched), the scaled test double this one.
 HERTZIAN = True
 
 
@@ -162,6 +163,10 @@ def _pair_forces(bodies, spheres, pairs, mats, params, laws):
             w, work[c, 0], work[c, 1], work[c, 2] = _pair_block(
                 lo, hi, bodies, spheres, pairs, mats, dt, xi, model, law
             )
+        elif model == LINEAR:
+            w, work[c, 0], work[c, 1], work[c, 2] = pair_block_batched(
+                lo, hi, bodies, spheres, pairs, mats, dt, xi, model, law
+            )
         else:
             w, work[c, 0], work[c, 1], work[c, 2] = _pair_block_linear(
                 lo, hi, bodies, spheres, pairs, mats, dt, xi, model, law
@@ -174,6 +179,8 @@ def _pair_forces(bodies, spheres, pairs, mats, params, laws):
     return worst
 
 
-# the laws without damage run the batched block: same arithmetic, the law as SIMD code
-_pair_block_linear = pair_block_batched
+_pair_block_linear = jit(
+    specialised(_pair_block.py_func, "_linear", HERTZIAN=False, respond=respond_linear,
+                released_energy=released_energy_linear)
+)  # fmt: skip
 pair_forces, pair_forces_serial = dual(_pair_forces)

@@ -166,10 +166,10 @@ def _gather(k0, nc, slot, row, pj, pos, radius, sbody, smat, bpos, bvel, bomega,
 
 
 @jit
-def _scatter(k0, nc, slot, p_lo, buf, slip_of, adds, fs, force, point, povl):
+def _scatter(k0, nc, slot, p_lo, buf, slip_of, adds, fs, force, point, povl, visc):
     """Results of contacts k0 .. k0+nc-1 into the pair records, each pair's slip work into
-    ``slip_of`` (and ``adds``). Returns (viscous work, largest overlap ratio) of the batch."""
-    visc = 0.0
+    ``slip_of`` (and ``adds``). Returns (the viscous work ``visc`` so far plus the batch's,
+    summed contact by contact, the batch's largest overlap ratio)."""
     worst = 0.0
     for c in range(nc):
         p = slot[k0 + c]
@@ -261,8 +261,7 @@ def pair_block_batched(lo, hi, bodies, spheres, pairs, mats, dt, xi, model, law)
         _gather(k0, m, slot, row, pj, pos, radius, sbody, smat, bodies.pos, bodies.vel, bodies.omega, bodies.mass,
                 mats, fs, buf)  # fmt: skip
         _law_pass(m, buf, dt, xi)
-        v, w = _scatter(k0, m, slot, p_lo, buf, slip_of, adds, fs, force, point, povl)
-        visc += v
+        visc, w = _scatter(k0, m, slot, p_lo, buf, slip_of, adds, fs, force, point, povl, visc)
         worst = max(worst, w)
     slip = 0.0
     for q in range(npair):

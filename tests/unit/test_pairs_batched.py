@@ -1,0 +1,69 @@
+"""The batched linear pair block (dem.contact.pairs_batched) gives bit for bit what the one-pass
+block gives, and its law loop compiles to SIMD code."""
+
+import copy
+
+import numpy as np
+from scenes import spheres_scene
+
+from sleeperstudy.dem._jit import BLOCK
+from sleeperstudy.dem.contact import pairs, pairs_batched
+from sleeperstudy.dem.contact.law import LINEAR
+from sleeperstudy.dem.state import FAMILY_PAIR, P_DT, P_XI
+from sleeperstudy.scene import engine
+
+MATS = [(1e8, 0.3, 0.4, 2500.0), (5e8, 0.2, 0.6, 3000.0), (3e10, 0.25, 0.45, 2700.0)]
+
+
+def dense_cloud(n, seed):
+    """n spheres of three materials packed so that about half the listed pairs touch, moving
+    and spinning, every listed pair holding a shear spring: touching pairs rotate, slide and
+    stick, untouched ones open and release their spring."""
+    rng = np.random.default_rng(seed)
+    side = (n * 4.0 / 3.0 * np.pi * 0.011**3 / 0.62) ** (1 / 3)
+    pos = rng.uniform(0, side, (n, 3))
+    radius = rng.uniform(0.008, 0.014, n)
+    scene = spheres_scene(pos, radius, MATS, mat=rng.integers(0, 3, n), xi=0.2, skin=0.006)
+    scene.bodies.vel[:] = rng.normal(0, 0.3, (n, 3))
+    scene.bodies.omega[:] = rng.normal(0, 20, (n, 3))
+    engine.rebuild(scene)
+    m = int(scene.pairs.start[-1])
+    scene.pairs.fs[:m] = rng.normal(0, 50.0, (m, 3))
+    scene.pairs.overlap[:m] = 1e-4
+    return scene
+
+
+def run_blocks(block, scene):
+    p = scene.params
+    law = scene.laws[FAMILY_PAIR]
+    ns = scene.spheres.radius.size
+    return [
+        block(lo, min(ns, lo + BLOCK), scene.bodies, scene.spheres, scene.pairs, scene.mats, p[P_DT], p[P_XI],
+              LINEAR, law)
+        for lo in range(0, ns, BLOCK)
+    ]  # fmt: skip
+
+
+def test_batched_linear_block_is_bit_identical_to_the_one_pass_block():
+    scene = dense_cloud(700, seed=4)
+    m = int(scene.pairs.start[-1])
+    one_pass, batched = copy.deepcopy(scene), copy.deepcopy(scene)
+    ref = run_blocks(pairs._pair_block_linear, one_pass)
+    new = run_blocks(pairs_batched.pair_block_batched, batched)
+    touching = int((one_pass.pairs.overlap[:m] > 0).sum())
+    # the case is not trivial: batches fill up, pairs open with a spring, springs slide
+    assert touching > 2 * pairs_batched.CHUNK * len(ref)
+    assert m - touching > 100
+    assert all(r[1] > 0 and r[2] > 0 for r in ref)
+    assert new == ref  # (largest overlap ratio, slip, viscous, plastic work) per block, exactly
+    for name in ("fs", "force", "point", "overlap"):
+        np.testing.assert_array_equal(getattr(batched.pairs, name), getattr(one_pass.pairs, name), err_msg=name)
+
+
+def test_batched_law_loop_compiles_to_simd_code():
+    buf = np.ones((pairs_batched.N_IN + pairs_batched.N_OUT) * pairs_batched.CHUNK)
+    pairs_batched._law_pass(pairs_batched.CHUNK, buf, 1e-6, 0.1)
+    ir = pairs_batched._law_pass.inspect_llvm(pairs_batched._law_pass.signatures[0])
+    # LLVM leaves a loop scalar when it calls out or needs too many alias checks
+    # (the module docstring); any target numba supports has at least 2-wide double vectors
+    assert "x double>" in ir and "sqrt.v" in ir
