@@ -35,7 +35,7 @@ def test_specialised_refuses_a_global_the_function_does_not_have():
 PROBE = textwrap.dedent(
     """
     import numpy as np
-    from sleeperstudy.dem.contact import pairs, sphere_totals
+    from sleeperstudy.dem.contact import pairs, pairs_batched, sphere_totals
     from sleeperstudy.verify.scenes import floor, spheres_scene
 
     s = spheres_scene([(0, 0, 0.0095), (0, 0, 0.0285)], 0.01, [(1e8, 0.3, 0.5, 2600), (1e9, 0.3, 0.5, 2600)],
@@ -44,6 +44,7 @@ PROBE = textwrap.dedent(
     pair = (0, 2, s.bodies, s.spheres, s.pairs, s.mats, 1e-6, 0.0, 0, law)
     wall = (0, 2, s.bodies, s.spheres, s.pairs, s.walls, s.mats, 1e-6, 0.0, 0, law)
     for name, kernel, args in (("pair", pairs._pair_block, pair), ("pair_linear", pairs._pair_block_linear, pair),
+                               ("pair_batched", pairs_batched.pair_block_batched, pair),
                                ("totals", sphere_totals.sphere_block, wall),
                                ("totals_linear", sphere_totals.sphere_block_linear, wall)):
         kernel(*args)
@@ -60,4 +61,5 @@ def test_the_linear_traversals_hold_no_hertzian_code(tmp_path):
     assert out.returncode == 0, out.stderr[-2000:]
     found = dict(line.split() for line in out.stdout.splitlines())
     # control: the generic traversals do call the Hertzian law
-    assert found == {"pair": "True", "pair_linear": "False", "totals": "True", "totals_linear": "False"}
+    assert found == {"pair": "True", "pair_linear": "False", "pair_batched": "False", "totals": "True",
+                     "totals_linear": "False"}  # fmt: skip

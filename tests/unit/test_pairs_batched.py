@@ -2,6 +2,9 @@
 block gives, and its law loop compiles to SIMD code."""
 
 import copy
+import os
+import subprocess
+import sys
 
 import numpy as np
 from scenes import spheres_scene
@@ -60,10 +63,20 @@ def test_batched_linear_block_is_bit_identical_to_the_one_pass_block():
         np.testing.assert_array_equal(getattr(batched.pairs, name), getattr(one_pass.pairs, name), err_msg=name)
 
 
-def test_batched_law_loop_compiles_to_simd_code():
-    buf = np.ones((pairs_batched.N_IN + pairs_batched.N_OUT) * pairs_batched.CHUNK)
-    pairs_batched._law_pass(pairs_batched.CHUNK, buf, 1e-6, 0.1)
-    ir = pairs_batched._law_pass.inspect_llvm(pairs_batched._law_pass.signatures[0])
-    # LLVM leaves a loop scalar when it calls out or needs too many alias checks
-    # (the module docstring); any target numba supports has at least 2-wide double vectors
-    assert "x double>" in ir and "sqrt.v" in ir
+SIMD_PROBE = """
+import numpy as np
+from sleeperstudy.dem.contact import pairs_batched as pb
+pb._law_pass(pb.CHUNK, np.ones((pb.N_IN + pb.N_OUT) * pb.CHUNK), 1e-6, 0.1)
+ir = pb._law_pass.inspect_llvm(pb._law_pass.signatures[0])
+print("x double>" in ir, "sqrt.v" in ir)
+"""
+
+
+def test_batched_law_loop_compiles_to_simd_code(tmp_path):
+    # a fresh numba cache, so the kernel is compiled here and its LLVM IR can be read; LLVM
+    # leaves the loop scalar when it calls out or needs too many alias checks (the module
+    # docstring); every target numba supports has at least 2-wide double vectors
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"), NUMBA_NUM_THREADS="1")
+    out = subprocess.run([sys.executable, "-c", SIMD_PROBE], env=env, capture_output=True, text=True, timeout=600)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.split() == ["True", "True"]

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from .._jit import BLOCK, dual, jit, prange, specialised
+from .._jit import BLOCK, dual, inlined, jit, prange, specialised
 from ..state import (
     FAMILY_WALL,
     L_MODEL,
@@ -65,17 +65,31 @@ def _gather_pairs(s, X0, X1, X2, start, tstart, tpair, pforce, ppoint):
     return f0, f1, f2, t0, t1, t2
 
 
-@jit
-def _wall_contact(s, w, b, r, x0, x1, x2, X0, X1, X2, E_s, nu_s, mu_s, bvel, bomega, bmass,
-                  wpos, wvel, wnormal, wu, whalf, wmat, wactive, hist, wsf, wdmg, mats, dt, xi,
-                  model, law):  # fmt: skip
+def _wall_contact(s, w, b, r, x0, x1, x2, X0, X1, X2, E_s, nu_s, mu_s, bodies, walls, mats, dt, xi, model, law):
     """Contact of sphere s (centre x, radius r, body b at X) with wall w; updates the wall
     history hist[s, w], damage wdmg[s, w] (CDM) and force wsf[s, w]. Returns (in contact,
     force g on the sphere, lever a = c - X, overlap / r (with a mat: the contact's share), slip
     work, viscous work, work of the wall, plastic work) [-, N, m, -, J, J, J, J]; a contact that
     opens drops its shear spring as slip work and forgets its damage. With an under-ballast mat
     (law[L_LAYER] > 0) the floor (wall WALL_FLOOR) is a bedding in series with each of its
-    contacts: the law runs at the contact's share of the overlap (dem.contact.layer)."""
+    contacts: the law runs at the contact's share of the overlap (dem.contact.layer).
+
+    Inlined into sphere_block by numba (compiled with ``inlined`` below): as a call it cost
+    about 400 ns per wall contact, the arrays passed field by field; numba inlines no call of
+    more than 30 arguments (CPython 3.11 passes those as *args), hence the namedtuples."""
+    bvel = bodies.vel
+    bomega = bodies.omega
+    bmass = bodies.mass
+    wpos = walls.pos
+    wvel = walls.vel
+    wnormal = walls.normal
+    wu = walls.u
+    whalf = walls.half
+    wmat = walls.mat
+    wactive = walls.active
+    hist = walls.hist
+    wsf = walls.sphere_force
+    wdmg = walls.damage
     damaging = HERTZIAN and model != LINEAR and model != SCALED
     if wactive[w] == 0:
         if wsf[s, w, 0] != 0.0 or wsf[s, w, 1] != 0.0 or wsf[s, w, 2] != 0.0 or hist[s, w, 0] != 0.0:
@@ -170,6 +184,10 @@ def _wall_contact(s, w, b, r, x0, x1, x2, X0, X1, X2, E_s, nu_s, mu_s, bvel, bom
     return True, g0, g1, g2, a0, a1, a2, u / r, w_slip, w_visc, wall_work, w_plastic
 
 
+_wall_contact_py = _wall_contact
+_wall_contact = inlined(_wall_contact)
+
+
 @jit
 def sphere_block(lo, hi, bodies, spheres, pairs, walls, mats, dt, xi, model, law):
     """Totals for spheres lo .. hi-1 with wall law ``model``, ``law`` (dem.contact.law);
@@ -239,9 +257,8 @@ def sphere_block(lo, hi, bodies, spheres, pairs, walls, mats, dt, xi, model, law
                 if wactive[w] == 0 or not abs(d) < r:
                     continue
             touch, g0, g1, g2, a0, a1, a2, ratio, w_slip, w_visc, w_work, w_plastic = _wall_contact(
-                s, w, b, r, x0, x1, x2, X0, X1, X2, E_s, nu_s, mu_s, bvel, bomega, bmass,
-                wpos, wvel, wnormal, wu, whalf, wmat, wactive, hist, wsf, wdmg, mats, dt, xi, model, law,
-            )  # fmt: skip
+                s, w, b, r, x0, x1, x2, X0, X1, X2, E_s, nu_s, mu_s, bodies, walls, mats, dt, xi, model, law
+            )
             slip += w_slip
             if not touch:
                 continue
@@ -301,8 +318,8 @@ def _sphere_forces(bodies, spheres, pairs, walls, mats, params, laws):
     return worst
 
 
-_wall_contact_linear = jit(
-    specialised(_wall_contact.py_func, "_linear", HERTZIAN=False, respond=respond_linear,
+_wall_contact_linear = inlined(
+    specialised(_wall_contact_py, "_linear", HERTZIAN=False, respond=respond_linear,
                 released_energy=released_energy_linear, contact_share=contact_share_linear)
 )  # fmt: skip
 sphere_block_linear = jit(specialised(sphere_block.py_func, "_linear", _wall_contact=_wall_contact_linear))
