@@ -10,7 +10,7 @@ from ._jit import BLOCK, dual, jit, prange
 from .contact.law import _hertzian
 from .contact.pairs import pair_forces, pair_forces_serial
 from .contact.sphere_totals import sphere_block, sphere_block_linear
-from .integrate import integrate_block
+from .integrate_batched import integrate_block_batched
 from .state import (
     FAMILY_WALL,
     L_MODEL,
@@ -86,7 +86,7 @@ def _totals_and_bodies(bodies, spheres, pairs, walls, mats, params, laws):
             w, work[c, 0], work[c, 1], work[c, 2], work[c, 4] = sphere_block_linear(
                 first[lo], first[hi], bodies, spheres, pairs, walls, mats, dt, xi, model, law
             )
-        d2, sp, nf, work[c, 3] = integrate_block(lo, hi, bodies, spheres, dt, lam, g0, g1, g2)
+        d2, sp, nf, work[c, 3] = integrate_block_batched(lo, hi, bodies, spheres, dt, lam, g0, g1, g2)
         worst = max(worst, w)
         disp2_max = max(disp2_max, d2)
         speed_max = max(speed_max, sp)

@@ -26,9 +26,13 @@ from .law import released_energy_linear
 # the linear law's step inlined by numba (LLVM vectorises no loop that calls a function):
 # the same functions, compiled into the loop body
 _respond_with = inlined(
-    specialised(linear.respond_with.py_func, "_inlined", viscous_coefficient=inlined(linear.viscous_coefficient.py_func),
-                shear_and_normal=inlined(linear.shear_and_normal.py_func))
-)  # fmt: skip
+    specialised(
+        linear.respond_with.py_func,
+        "_inlined",
+        viscous_coefficient=inlined(linear.viscous_coefficient.py_func),
+        shear_and_normal=inlined(linear.shear_and_normal.py_func),
+    )
+)
 _stiffness = inlined(linear.linear_stiffness.py_func)
 
 # rows of the scratch inputs: the pair's separation and distance, both radii, sphere i's
@@ -45,6 +49,7 @@ N_OUT = 13
 # distance between any input and result row and needs no run-time alias checks (with a
 # run-time stride the 51 rows need too many, and it leaves the loop scalar)
 CHUNK = 64
+
 
 @jit
 def _law_pass(nc, buf, dt, xi):
@@ -79,11 +84,13 @@ def _law_pass(nc, buf, dt, xi):
         dv1 = (buf[I_VI1 * CHUNK + k] + wi2 * a0 - wi0 * a2) - (buf[I_VJ1 * CHUNK + k] + wj2 * b0 - wj0 * b2)
         dv2 = (buf[I_VI2 * CHUNK + k] + wi0 * a1 - wi1 * a0) - (buf[I_VJ2 * CHUNK + k] + wj0 * b1 - wj1 * b0)
         spin_n = 0.5 * ((wi0 + wj0) * n0 + (wi1 + wj1) * n1 + (wi2 + wj2) * n2)
-        kn, ks = _stiffness(buf[I_EI * CHUNK + k], r_i, buf[I_NUI * CHUNK + k], buf[I_EJ * CHUNK + k], r_j, buf[I_NUJ * CHUNK + k])
+        E_i, nu_i, mu_i = buf[I_EI * CHUNK + k], buf[I_NUI * CHUNK + k], buf[I_MUI * CHUNK + k]
+        E_j, nu_j, mu_j = buf[I_EJ * CHUNK + k], buf[I_NUJ * CHUNK + k], buf[I_MUJ * CHUNK + k]
+        fs0, fs1, fs2 = buf[I_FS0 * CHUNK + k], buf[I_FS1 * CHUNK + k], buf[I_FS2 * CHUNK + k]
+        kn, ks = _stiffness(E_i, r_i, nu_i, E_j, r_j, nu_j)
         f0, f1, f2, _, s0, s1, s2, w_slip, w_visc, _ = _respond_with(
-            kn, ks, buf[I_MUI * CHUNK + k], buf[I_MUJ * CHUNK + k], m_eff, xi, buf[I_FS0 * CHUNK + k], buf[I_FS1 * CHUNK + k], buf[I_FS2 * CHUNK + k],
-            n0, n1, n2, dv0, dv1, dv2, spin_n, overlap, dt,
-        )  # fmt: skip
+            kn, ks, mu_i, mu_j, m_eff, xi, fs0, fs1, fs2, n0, n1, n2, dv0, dv1, dv2, spin_n, overlap, dt
+        )
         buf[(N_IN + O_F0) * CHUNK + k] = f0
         buf[(N_IN + O_F1) * CHUNK + k] = f1
         buf[(N_IN + O_F2) * CHUNK + k] = f2

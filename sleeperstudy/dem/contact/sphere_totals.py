@@ -194,9 +194,6 @@ def sphere_block(lo, hi, bodies, spheres, pairs, walls, mats, dt, xi, model, law
     returns (largest wall overlap / R, slip work, viscous work, work done by the walls,
     plastic work) of their wall contacts [-, J, J, J, J]."""
     bpos = bodies.pos
-    bvel = bodies.vel
-    bomega = bodies.omega
-    bmass = bodies.mass
     sbody = spheres.body
     radius = spheres.radius
     smat = spheres.mat
@@ -209,11 +206,7 @@ def sphere_block(lo, hi, bodies, spheres, pairs, walls, mats, dt, xi, model, law
     pforce = pairs.force
     ppoint = pairs.point
     wpos = walls.pos
-    wvel = walls.vel
     wnormal = walls.normal
-    wu = walls.u
-    whalf = walls.half
-    wmat = walls.mat
     wactive = walls.active
     hist = walls.hist
     wsf = walls.sphere_force
