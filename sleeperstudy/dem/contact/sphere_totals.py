@@ -65,7 +65,9 @@ def _gather_pairs(s, X0, X1, X2, start, tstart, tpair, pforce, ppoint):
     return f0, f1, f2, t0, t1, t2
 
 
-def _wall_contact(s, w, b, r, x0, x1, x2, X0, X1, X2, E_s, nu_s, mu_s, bodies, walls, mats, dt, xi, model, law):
+def _wall_contact(s, w, b, r, x0, x1, x2, E_s, nu_s, mu_s, bpos, bvel, bomega, bmass,
+                  wpos, wvel, wnormal, wu, whalf, wmat, wactive, hist, wsf, wdmg, mats, dt, xi,
+                  model, law):  # fmt: skip
     """Contact of sphere s (centre x, radius r, body b at X) with wall w; updates the wall
     history hist[s, w], damage wdmg[s, w] (CDM) and force wsf[s, w]. Returns (in contact,
     force g on the sphere, lever a = c - X, overlap / r (with a mat: the contact's share), slip
@@ -75,21 +77,11 @@ def _wall_contact(s, w, b, r, x0, x1, x2, X0, X1, X2, E_s, nu_s, mu_s, bodies, w
     contacts: the law runs at the contact's share of the overlap (dem.contact.layer).
 
     Inlined into sphere_block by numba (compiled with ``inlined`` below): as a call it cost
-    about 400 ns per wall contact, the arrays passed field by field; numba inlines no call of
-    more than 30 arguments (CPython 3.11 passes those as *args), hence the namedtuples."""
-    bvel = bodies.vel
-    bomega = bodies.omega
-    bmass = bodies.mass
-    wpos = walls.pos
-    wvel = walls.vel
-    wnormal = walls.normal
-    wu = walls.u
-    whalf = walls.half
-    wmat = walls.mat
-    wactive = walls.active
-    hist = walls.hist
-    wsf = walls.sphere_force
-    wdmg = walls.damage
+    about 300 ns per wall contact (docs/benchmarks.md). Numba inlines no call of more than 30
+    arguments (CPython 3.11 passes those as *args), and reading a namedtuple's field here
+    would cost a reference-count round trip per field and call, hence the arrays one by one
+    and the body's centre read here."""
+    X0, X1, X2 = bpos[b, 0], bpos[b, 1], bpos[b, 2]
     damaging = HERTZIAN and model != LINEAR and model != SCALED
     if wactive[w] == 0:
         if wsf[s, w, 0] != 0.0 or wsf[s, w, 1] != 0.0 or wsf[s, w, 2] != 0.0 or hist[s, w, 0] != 0.0:
@@ -194,6 +186,9 @@ def sphere_block(lo, hi, bodies, spheres, pairs, walls, mats, dt, xi, model, law
     returns (largest wall overlap / R, slip work, viscous work, work done by the walls,
     plastic work) of their wall contacts [-, J, J, J, J]."""
     bpos = bodies.pos
+    bvel = bodies.vel
+    bomega = bodies.omega
+    bmass = bodies.mass
     sbody = spheres.body
     radius = spheres.radius
     smat = spheres.mat
@@ -206,7 +201,11 @@ def sphere_block(lo, hi, bodies, spheres, pairs, walls, mats, dt, xi, model, law
     pforce = pairs.force
     ppoint = pairs.point
     wpos = walls.pos
+    wvel = walls.vel
     wnormal = walls.normal
+    wu = walls.u
+    whalf = walls.half
+    wmat = walls.mat
     wactive = walls.active
     hist = walls.hist
     wsf = walls.sphere_force
@@ -250,8 +249,9 @@ def sphere_block(lo, hi, bodies, spheres, pairs, walls, mats, dt, xi, model, law
                 if wactive[w] == 0 or not abs(d) < r:
                     continue
             touch, g0, g1, g2, a0, a1, a2, ratio, w_slip, w_visc, w_work, w_plastic = _wall_contact(
-                s, w, b, r, x0, x1, x2, X0, X1, X2, E_s, nu_s, mu_s, bodies, walls, mats, dt, xi, model, law
-            )
+                s, w, b, r, x0, x1, x2, E_s, nu_s, mu_s, bpos, bvel, bomega, bmass,
+                wpos, wvel, wnormal, wu, whalf, wmat, wactive, hist, wsf, wdmg, mats, dt, xi, model, law,
+            )  # fmt: skip
             slip += w_slip
             if not touch:
                 continue
