@@ -32,7 +32,9 @@ def tumbling_clumps(nb, seed):
     bodies.omega[:] = rng.normal(0, 5, (nb, 3))
     bodies.fext[:] = rng.normal(0, 1, (nb, 3))
     bodies.text[:] = rng.normal(0, 1e-2, (nb, 3))
-    spheres = make_spheres(np.repeat(np.arange(nb), 3), rng.normal(0, 0.02, (3 * nb, 3)), np.full(3 * nb, 0.02), np.zeros(3 * nb))
+    spheres = make_spheres(
+        np.repeat(np.arange(nb), 3), rng.normal(0, 0.02, (3 * nb, 3)), np.full(3 * nb, 0.02), np.zeros(3 * nb)
+    )
     spheres.force[:] = rng.normal(0, 2, (3 * nb, 3))
     spheres.torque[:] = rng.normal(0, 1e-2, (3 * nb, 3))
     spheres.ref_pos[:] = rng.uniform(0, 1, (3 * nb, 3))
