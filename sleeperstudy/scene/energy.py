@@ -70,9 +70,11 @@ def snapshot_fresh(scene: engine.Scene, model=None) -> dict:
 
 
 def accumulate(total: dict, start: dict, end: dict) -> None:
-    """Add the changes from ``start`` to ``end`` to ``total`` (in place)."""
+    """Add the changes from ``start`` to ``end`` to ``total`` (in place). A ledger entry missing
+    from ``start`` counts from zero: the stage began under a version without it and resumed
+    from its checkpoint, whose params the loader pads with zeros (io.checkpoint)."""
     for k in STATE + tuple(LEDGER):
-        total[k] = total.get(k, 0.0) + end[k] - start[k]
+        total[k] = total.get(k, 0.0) + end[k] - start.get(k, 0.0)
     level = max(start["kinetic"] + start["elastic"], end["kinetic"] + end["elastic"])
     total["level"] = max(total.get("level", 0.0), level)
 

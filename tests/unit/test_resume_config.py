@@ -74,3 +74,25 @@ def test_a_checkpoint_of_another_configuration_is_a_one_line_project_error(tmp_p
     with pytest.raises(SleeperstudyError, match="written for another configuration") as err:
         other.try_resume()
     assert isinstance(err.value, RuntimeError)
+
+
+def test_a_mid_stage_checkpoint_from_before_the_plastic_ledger_resumes(tmp_path, monkeypatch):
+    """A stage begun before the ledger had its plastic entry (a thesis bed resumed under the
+    CDM-era code failed with KeyError 'plastic' when the stage ended): the entry counts from
+    zero, as the loader pads the old params with zeros."""
+    c = np.array([[0.0, 0.0, 0.02]])
+    b = make_bodies(c, np.full(1, 0.1), np.full((1, 3), 1.6e-5), first_sphere=np.arange(2))
+    s = make_spheres(np.arange(1), np.zeros((1, 3)), np.full(1, 0.02), np.zeros(1, np.int64))
+    mats = np.array([[30e9, 0.2, 0.45, 2660.0]])
+    scene = new_scene(b, s, make_walls([], 1), mats, make_params())
+    job = Job(tmp_path, "bed", _json(preset("small")))
+    job.scene = scene
+    job.stage_name = "compaction-1"
+    old_start = job.energy_snapshot(scene)
+    del old_start["plastic"]
+    old_start["damping"] = -2.5  # the ledger had moved before the checkpoint
+    ctl = {"t_end": scene.time + 1e-4, "t_start": scene.time, "next_sample": scene.time, "e_start": old_start}
+    monkeypatch.setattr(protocol.engine, "run", lambda sc, duration, chunk, on_chunk: None)
+    job.advance(ctl, chunk=10)
+    done = job.stage_energy["compaction-1"]
+    assert done["plastic"] == 0.0 and done["damping"] == 2.5
