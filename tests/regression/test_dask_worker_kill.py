@@ -53,9 +53,11 @@ def _kill_when_settling(store: RunStore, key: str, pid: int, timeout: float = 30
 
 def test_a_worker_killed_mid_bed_is_resumed_bit_identically(tmp_path, monkeypatch):
     d = tiny_config(1).model_dump()
-    # settle to the time limit (0.8 s), not to rest: the tiny bed takes seconds of wall time
-    # now, and the kill must land inside the settling stage
+    # settle to a time limit, not to rest, and long enough (2.4 s simulated, a few seconds of
+    # wall time with the batched kernels) that the kill lands inside the settling stage:
+    # progress.json, which the killer watches, is written once a second
     d["rainfall"]["settle_ke_per_clump"] = 1e-12
+    d["rainfall"]["settle_max_time"] = 2.4
     cfg = RunConfig.model_validate(d)
     node = RunNode("bed", run_id(cfg, "bed"), cfg)
     graph = RunGraph({node.key: node}, [])
