@@ -76,8 +76,8 @@ def _wall_contact(s, w, b, r, x0, x1, x2, E_s, nu_s, mu_s, bpos, bvel, bomega, b
     (law[L_LAYER] > 0) the floor (wall WALL_FLOOR) is a bedding in series with each of its
     contacts: the law runs at the contact's share of the overlap (dem.contact.layer).
 
-    Inlined into sphere_block by numba (compiled with ``inlined`` below): as a call it cost
-    about 300 ns per wall contact (docs/benchmarks.md). Numba inlines no call of more than 30
+    Inlined into sphere_block by numba (compiled with ``inlined`` below): the call itself cost
+    about 200 ns per wall contact (docs/benchmarks.md). Numba inlines no call of more than 30
     arguments (CPython 3.11 passes those as *args), and reading a namedtuple's field here
     would cost a reference-count round trip per field and call, hence the arrays one by one
     and the body's centre read here."""
