@@ -65,56 +65,58 @@ def _gather_pairs(s, X0, X1, X2, start, tstart, tpair, pforce, ppoint):
     return f0, f1, f2, t0, t1, t2
 
 
-def _wall_contact(s, w, b, r, x0, x1, x2, E_s, nu_s, mu_s, bpos, bvel, bomega, bmass,
-                  wpos, wvel, wnormal, wu, whalf, wmat, wactive, hist, wsf, wdmg, mats, dt, xi,
-                  model, law):  # fmt: skip
-    """Contact of sphere s (centre x, radius r, body b at X) with wall w; updates the wall
-    history hist[s, w], damage wdmg[s, w] (CDM) and force wsf[s, w]. Returns (in contact,
-    force g on the sphere, lever a = c - X, overlap / r (with a mat: the contact's share), slip
-    work, viscous work, work of the wall, plastic work) [-, N, m, -, J, J, J, J]; a contact that
-    opens drops its shear spring as slip work and forgets its damage. With an under-ballast mat
-    (law[L_LAYER] > 0) the floor (wall WALL_FLOOR) is a bedding in series with each of its
-    contacts: the law runs at the contact's share of the overlap (dem.contact.layer).
+def _wall_contact(w, r, x0, x1, x2, X0, X1, X2, mat_s, wall, mat_w, body, old, dt, xi, model, law):
+    """Contact of a sphere (centre x, radius r, its body at X) with wall w, on scalars only.
 
-    Inlined into sphere_block by numba (compiled with ``inlined`` below): the call itself cost
-    about 200 ns per wall contact (docs/benchmarks.md). Numba inlines no call of more than 30
-    arguments (CPython 3.11 passes those as *args), and reading a namedtuple's field here
-    would cost a reference-count round trip per field and call, hence the arrays one by one
-    and the body's centre read here."""
-    X0, X1, X2 = bpos[b, 0], bpos[b, 1], bpos[b, 2]
+    mat_s = (E, nu, mu) of the sphere, mat_w those of the wall; wall = (active, point (3),
+    normal (3), u (3), half extents (2), velocity (3)); body = (velocity (3), spin (3), mass);
+    old = the contact's history (shear spring (3), force (3), damage). Returns (in contact,
+    force g on the sphere, lever a = c - X, overlap / r (with a mat: the contact's share), slip
+    work, viscous work, work of the wall, plastic work, new history) [-, N, m, -, J, J, J, J];
+    a contact that opens drops its shear spring as slip work and forgets its damage. With an
+    under-ballast mat (law[L_LAYER] > 0) the floor (wall WALL_FLOOR) is a bedding in series
+    with each of its contacts: the law runs at the contact's share of the overlap
+    (dem.contact.layer).
+
+    Inlined into sphere_block by numba (``inlined`` below), which reads and writes the arrays:
+    an array passed into an inlined function costs a reference-count round trip (two atomic
+    operations) per call, and the 14 arrays this took before cost about 230 ns per wall
+    contact (docs/benchmarks.md)."""
     damaging = HERTZIAN and model != LINEAR and model != SCALED
-    if wactive[w] == 0:
-        if wsf[s, w, 0] != 0.0 or wsf[s, w, 1] != 0.0 or wsf[s, w, 2] != 0.0 or hist[s, w, 0] != 0.0:
-            for k in range(3):
-                hist[s, w, k] = 0.0
-                wsf[s, w, k] = 0.0
+    E_s, nu_s, mu_s = mat_s
+    E_w, nu_w, mu_w = mat_w
+    active, p0, p1, p2, m0, m1, m2, u0, u1, u2, half0, half1, vw0, vw1, vw2 = wall
+    bv0, bv1, bv2, w0, w1, w2, mass = body
+    oh0, oh1, oh2, of0, of1, of2, odmg = old
+    held = of0 != 0.0 or of1 != 0.0 or of2 != 0.0 or oh0 != 0.0
+    if active == 0:
+        if held:
+            oh0 = oh1 = oh2 = of0 = of1 = of2 = 0.0
         if damaging:
-            wdmg[s, w] = 0.0
-        return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
-    e0 = x0 - wpos[w, 0]
-    e1 = x1 - wpos[w, 1]
-    e2 = x2 - wpos[w, 2]
-    m0, m1, m2 = wnormal[w, 0], wnormal[w, 1], wnormal[w, 2]
+            odmg = 0.0
+        return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, (oh0, oh1, oh2, of0, of1, of2, odmg)
+    e0 = x0 - p0
+    e1 = x1 - p1
+    e2 = x2 - p2
     d = e0 * m0 + e1 * m1 + e2 * m2
     inside = abs(d) < r
     # contact normal (sphere centre -> contact) and overlap: the face's -m in front of it
     n0, n1, n2 = -m0, -m1, -m2
     overlap = r - d
     if inside:
-        u0, u1, u2 = wu[w, 0], wu[w, 1], wu[w, 2]
         v0 = m1 * u2 - m2 * u1
         v1 = m2 * u0 - m0 * u2
         v2 = m0 * u1 - m1 * u0
         a = e0 * u0 + e1 * u1 + e2 * u2
         c = e0 * v0 + e1 * v1 + e2 * v2
-        if abs(a) > whalf[w, 0] or abs(c) > whalf[w, 1] or d < 0.0:
+        if abs(a) > half0 or abs(c) > half1 or d < 0.0:
             # A wall is a rectangle, solid on both sides: beside it (its centre does not project
             # into it) a sphere touches the nearest point of its rim, behind it the face from
             # there. Box walls and the whole-bed plate reach past the box, so their spheres
             # never get here in a run that keeps its overlaps below max_overlap; the rail-seat
             # plates (docs/tamping.md) need it where stones beside a plate meet its edges.
-            a = min(max(a, -whalf[w, 0]), whalf[w, 0])
-            c = min(max(c, -whalf[w, 1]), whalf[w, 1])
+            a = min(max(a, -half0), half0)
+            c = min(max(c, -half1), half1)
             q0 = a * u0 + c * v0 - e0  # centre -> nearest point of the rectangle
             q1 = a * u1 + c * v1 - e1
             q2 = a * u2 + c * v2 - e2
@@ -123,22 +125,19 @@ def _wall_contact(s, w, b, r, x0, x1, x2, E_s, nu_s, mu_s, bpos, bvel, bomega, b
             if inside:
                 n0, n1, n2 = q0 / dist, q1 / dist, q2 / dist
                 overlap = r - dist
-    mw = wmat[w]
     if not inside:
         released = 0.0
-        if wsf[s, w, 0] != 0.0 or wsf[s, w, 1] != 0.0 or wsf[s, w, 2] != 0.0 or hist[s, w, 0] != 0.0:
+        if held:
             # the opening contact's shear spring is dropped: its energy is dissipated
-            h2 = hist[s, w, 0] * hist[s, w, 0] + hist[s, w, 1] * hist[s, w, 1] + hist[s, w, 2] * hist[s, w, 2]
-            f2 = wsf[s, w, 0] * wsf[s, w, 0] + wsf[s, w, 1] * wsf[s, w, 1] + wsf[s, w, 2] * wsf[s, w, 2]
+            h2 = oh0 * oh0 + oh1 * oh1 + oh2 * oh2
+            f2 = of0 * of0 + of1 * of1 + of2 * of2
             f_n = math.sqrt(max(f2 - h2, 0.0)) if damaging else 0.0
-            dmg = wdmg[s, w] if damaging else 0.0
-            released = released_energy(model, law, E_s, r, nu_s, mats[mw, M_E], r, mats[mw, M_NU], 0.0, dmg, f_n, h2)
-            for k in range(3):
-                hist[s, w, k] = 0.0
-                wsf[s, w, k] = 0.0
+            dmg = odmg if damaging else 0.0
+            released = released_energy(model, law, E_s, r, nu_s, E_w, r, nu_w, 0.0, dmg, f_n, h2)
+            oh0 = oh1 = oh2 = of0 = of1 = of2 = 0.0
         if damaging:
-            wdmg[s, w] = 0.0  # separated: the damage is forgotten
-        return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, released, 0.0, 0.0, 0.0
+            odmg = 0.0  # separated: the damage is forgotten
+        return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, released, 0.0, 0.0, 0.0, (oh0, oh1, oh2, of0, of1, of2, odmg)
     lever = r - 0.5 * overlap
     c0 = x0 + lever * n0
     c1 = x1 + lever * n1
@@ -146,34 +145,26 @@ def _wall_contact(s, w, b, r, x0, x1, x2, E_s, nu_s, mu_s, bpos, bvel, bomega, b
     a0 = c0 - X0
     a1 = c1 - X1
     a2 = c2 - X2
-    w0, w1, w2 = bomega[b, 0], bomega[b, 1], bomega[b, 2]
-    dv0 = bvel[b, 0] + w1 * a2 - w2 * a1 - wvel[w, 0]
-    dv1 = bvel[b, 1] + w2 * a0 - w0 * a2 - wvel[w, 1]
-    dv2 = bvel[b, 2] + w0 * a1 - w1 * a0 - wvel[w, 2]
+    dv0 = bv0 + w1 * a2 - w2 * a1 - vw0
+    dv1 = bv1 + w2 * a0 - w0 * a2 - vw1
+    dv2 = bv2 + w0 * a1 - w1 * a0 - vw2
     spin_n = 0.5 * (w0 * n0 + w1 * n1 + w2 * n2)
     u = overlap
     if w == WALL_FLOOR:
         k_mat = layer_stiffness(law, r)
         if k_mat > 0.0:
-            u = contact_share(model, law, E_s, r, nu_s, mats[mw, M_E], r, mats[mw, M_NU], overlap,
-                              wdmg[s, w] if damaging else 0.0, k_mat)  # fmt: skip
+            u = contact_share(model, law, E_s, r, nu_s, E_w, r, nu_w, overlap, odmg if damaging else 0.0, k_mat)
     g0, g1, g2, f_n, h0, h1, h2, w_slip, w_visc, _, dmg, w_plastic = respond(
-        model, law, E_s, r, nu_s, mu_s, mats[mw, M_E], r, mats[mw, M_NU], mats[mw, M_MU], bmass[b], xi,
-        hist[s, w, 0], hist[s, w, 1], hist[s, w, 2], n0, n1, n2, dv0, dv1, dv2, spin_n, u, dt,
-        wdmg[s, w] if damaging else 0.0,
+        model, law, E_s, r, nu_s, mu_s, E_w, r, nu_w, mu_w, mass, xi,
+        oh0, oh1, oh2, n0, n1, n2, dv0, dv1, dv2, spin_n, u, dt, odmg if damaging else 0.0,
     )  # fmt: skip
     if damaging:
-        wdmg[s, w] = dmg
+        odmg = dmg
     # the wall's contact point moves with the wall: power g . v_wall
-    wall_work = (g0 * wvel[w, 0] + g1 * wvel[w, 1] + g2 * wvel[w, 2]) * dt
-    hist[s, w, 0] = h0
-    hist[s, w, 1] = h1
-    hist[s, w, 2] = h2
-    wsf[s, w, 0] = g0
-    wsf[s, w, 1] = g1
-    wsf[s, w, 2] = g2
+    wall_work = (g0 * vw0 + g1 * vw1 + g2 * vw2) * dt
     # the stability guard watches the stones' own overlap, not a mat's (physical) compression
-    return True, g0, g1, g2, a0, a1, a2, u / r, w_slip, w_visc, wall_work, w_plastic
+    return (True, g0, g1, g2, a0, a1, a2, u / r, w_slip, w_visc, wall_work, w_plastic,
+            (h0, h1, h2, g0, g1, g2, odmg))  # fmt: skip
 
 
 _wall_contact_py = _wall_contact
@@ -213,6 +204,7 @@ def sphere_block(lo, hi, bodies, spheres, pairs, walls, mats, dt, xi, model, law
     wdmg = walls.damage
     splastic = spheres.plastic
     nw = wactive.shape[0]
+    damaging = HERTZIAN and model != LINEAR and model != SCALED
     worst = 0.0
     slip = 0.0
     visc = 0.0
@@ -248,10 +240,21 @@ def sphere_block(lo, hi, bodies, spheres, pairs, walls, mats, dt, xi, model, law
                      + (x2 - wpos[w, 2]) * wnormal[w, 2])  # fmt: skip
                 if wactive[w] == 0 or not abs(d) < r:
                     continue
-            touch, g0, g1, g2, a0, a1, a2, ratio, w_slip, w_visc, w_work, w_plastic = _wall_contact(
-                s, w, b, r, x0, x1, x2, E_s, nu_s, mu_s, bpos, bvel, bomega, bmass,
-                wpos, wvel, wnormal, wu, whalf, wmat, wactive, hist, wsf, wdmg, mats, dt, xi, model, law,
+            mw = wmat[w]
+            touch, g0, g1, g2, a0, a1, a2, ratio, w_slip, w_visc, w_work, w_plastic, new = _wall_contact(
+                w, r, x0, x1, x2, X0, X1, X2, (E_s, nu_s, mu_s),
+                (wactive[w], wpos[w, 0], wpos[w, 1], wpos[w, 2], wnormal[w, 0], wnormal[w, 1], wnormal[w, 2],
+                 wu[w, 0], wu[w, 1], wu[w, 2], whalf[w, 0], whalf[w, 1], wvel[w, 0], wvel[w, 1], wvel[w, 2]),
+                (mats[mw, M_E], mats[mw, M_NU], mats[mw, M_MU]),
+                (bvel[b, 0], bvel[b, 1], bvel[b, 2], bomega[b, 0], bomega[b, 1], bomega[b, 2], bmass[b]),
+                (hist[s, w, 0], hist[s, w, 1], hist[s, w, 2], wsf[s, w, 0], wsf[s, w, 1], wsf[s, w, 2], wdmg[s, w]),
+                dt, xi, model, law,
             )  # fmt: skip
+            for k in range(3):
+                hist[s, w, k] = new[k]
+                wsf[s, w, k] = new[3 + k]
+            if damaging:
+                wdmg[s, w] = new[6]
             slip += w_slip
             if not touch:
                 continue
