@@ -80,7 +80,7 @@ def _wall_contact(w, r, x0, x1, x2, X0, X1, X2, mat_s, wall, mat_w, body, old, d
 
     Inlined into sphere_block by numba (``inlined`` below), which reads and writes the arrays:
     an array passed into an inlined function costs a reference-count round trip (two atomic
-    operations) per call, and the 14 arrays this took before cost about 230 ns per wall
+    operations) per call, and the 14 arrays this took before cost about 140 ns per wall
     contact (docs/benchmarks.md)."""
     damaging = HERTZIAN and model != LINEAR and model != SCALED
     E_s, nu_s, mu_s = mat_s
