@@ -1,13 +1,13 @@
-"""The pair block for the laws without damage, in three passes so that the contact law runs
-as SIMD code over the block's contacts (docs/benchmarks.md, "Batched pair law").
+"""The pair block for the linear law, in passes so that the law runs as SIMD code over the
+block's contacts (docs/benchmarks.md, "Batched kernels").
 
-1. gather (scalar): the distance test of every listed pair of the block's rows; a touching
-   pair's inputs are copied into columns of a struct-of-arrays scratch, an opening pair drops
-   its history as in dem.contact.pairs;
-2. law (vectorised by LLVM): geometry and the law's response of every touching pair, one
-   column each, no branch that cannot become a select, no reduction;
-3. scatter (scalar): the results back into the pair records, and the ledger summed in the
-   order of the listed pairs.
+1. lists (scalar, branch-free): the distance test of every listed pair of the block's rows;
+   touching pairs and opening ones (out of touch, history left) go to two lists;
+2. opening pairs drop their history, as in dem.contact.pairs;
+3. per batch of CHUNK contacts: their inputs copied into the columns of a struct-of-arrays
+   scratch (scalar), geometry and law over the columns (vectorised by LLVM: no call, no
+   reduction, no branch that cannot become a select), the results written back (scalar);
+4. the slip work summed in the order of the listed pairs.
 
 Every contact goes through the same floating-point operations in the same order as in the
 one-pass block, so the results are bit-identical to it (tests/unit/test_pairs_batched.py);
