@@ -98,6 +98,7 @@ def _stage_times(scene, model, n=400) -> dict:
     """Wall time of the sleeper's own per-step stages on a resting state (not the bed's)."""
     from sleeperstudy.dem.advance_sleeper import sleeper_internal
     from sleeperstudy.dem.contact.sleeper import sleeper_contacts
+    from sleeperstudy.dem.links_batched import link_constants
 
     b, sp, sc = copy.deepcopy(scene.bodies), copy.deepcopy(scene.spheres), copy.deepcopy(model.contacts)
     out = {}
@@ -109,9 +110,10 @@ def _stage_times(scene, model, n=400) -> dict:
         )
         out[f"contacts_{threads}_threads"] = t / n * 1e6
     set_threads(1)
-    sleeper_internal(b, model.links, model.loads, 0.0, sc.cforce, sc.ctorque)
+    cst = link_constants(model.links)
+    sleeper_internal(b, model.links, model.loads, 0.0, sc.cforce, sc.ctorque, cst)
     t = _median_time(
-        lambda: [sleeper_internal(b, model.links, model.loads, 0.0, sc.cforce, sc.ctorque) for _ in range(n)], 3
+        lambda: [sleeper_internal(b, model.links, model.loads, 0.0, sc.cforce, sc.ctorque, cst) for _ in range(n)], 3
     )
     out["links_and_nodes"] = t / n * 1e6
     set_threads(None)

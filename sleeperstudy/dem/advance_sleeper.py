@@ -14,7 +14,8 @@ from .contact.pairs import pair_forces, pair_forces_serial
 from .contact.sleeper import node_displacement2, parallel_pays, sleeper_contact_forces, sleeper_contact_forces_serial
 from .contact.sphere_totals import sphere_forces, sphere_forces_serial
 from .integrate import integrate_bodies, integrate_bodies_serial, sign
-from .links import gather_range, link_range, load_signal
+from .links import gather_range, load_signal
+from .links_batched import link_constants, link_range_batched
 from .load_table import add_table_loads, table_load_power
 from .state import DRIVEN, OK, P_DAMPING, P_DT, P_E_LOADS, P_GX, P_GY, P_GZ, P_SKIN, REBUILD, SIG_MODE, SIG_TABLE
 from .walls import move_walls, move_walls_checked, sum_wall_forces
@@ -124,13 +125,14 @@ def integrate_nodes(bodies, params):
 
 
 @jit
-def sleeper_internal(bodies, links, loads, t, cforce, ctorque):
+def sleeper_internal(bodies, links, loads, t, cforce, ctorque, link_cst):
     """Link forces, then every node's fext/text = links + (cforce, ctorque) + prescribed load.
+    ``link_cst``: the links' constants, dem.links_batched.link_constants(links).
 
     Serial: 366 links and 124 nodes take microseconds, less than waking a thread team.
     Returns the number of links that changed state (broke or lost cohesion).
     """
-    changed = link_range(0, links.bi.shape[0], bodies, links)
+    changed = link_range_batched(bodies, links, link_cst)
     fext = bodies.fext
     text = bodies.text
     gather_range(0, links.node_body.shape[0], links, fext, text, cforce, ctorque)
@@ -173,8 +175,9 @@ def advance_sleeper_only(bodies, links, loads, cforce, ctorque, params, clock, s
     n = 0
     status = OK
     changed = 0
+    link_cst = link_constants(links)
     while n < max_steps and clock[0] < t_end - 0.5 * dt:
-        changed += sleeper_internal(bodies, links, loads, clock[0], cforce, ctorque)
+        changed += sleeper_internal(bodies, links, loads, clock[0], cforce, ctorque, link_cst)
         speed, bad = integrate_nodes(bodies, params)
         clock[0] += dt
         step[0] += 1
@@ -201,6 +204,7 @@ def coupled_steps(bodies, spheres, pairs, walls, mats, params, laws, links, load
     status = OK
     worst = 0.0
     changed = 0
+    link_cst = link_constants(links)
     while n < max_steps and clock[0] < t_end - 0.5 * dt:
         move_walls_checked(spheres, walls, clock[0], params[P_SKIN])
         if parallel:
@@ -213,7 +217,7 @@ def coupled_steps(bodies, spheres, pairs, walls, mats, params, laws, links, load
             ov = max(ov, sleeper_contact_forces(bodies, spheres, mats, params, sc, laws))
         else:
             ov = max(ov, sleeper_contact_forces_serial(bodies, spheres, mats, params, sc, laws))
-        changed += sleeper_internal(bodies, links, loads, clock[0], sc.cforce, sc.ctorque)
+        changed += sleeper_internal(bodies, links, loads, clock[0], sc.cforce, sc.ctorque, link_cst)
         if parallel:
             disp2, speed, bad = integrate_bodies(bodies, spheres, params)
         else:

@@ -15,6 +15,7 @@ from test_sleeper_coupled import _bed_with_sleeper
 
 from sleeperstudy.config.load_file import read_load_file
 from sleeperstudy.dem.advance_sleeper import sleeper_internal
+from sleeperstudy.dem.links_batched import link_constants
 from sleeperstudy.dem.state import P_DT, constant_signal, table_signal
 from sleeperstudy.sleeper.model import run_coupled, set_signal
 
@@ -67,10 +68,11 @@ def test_each_railhead_gets_its_own_column(tmp_path):
     b, links = scene.bodies, model.links
     nn = links.node_body.shape[0]
     zeros = np.zeros((nn, 3))
+    cst = link_constants(links)
     for u in (0.0, 0.0013, 0.005, 0.0071, 0.012):
-        sleeper_internal(b, links, model.loads, t0 + u, zeros, zeros)
+        sleeper_internal(b, links, model.loads, t0 + u, zeros, zeros, cst)
         with_load = b.fext.copy()
-        sleeper_internal(b, links, model.loads._replace(signal=constant_signal(0.0)), t0 + u, zeros, zeros)
+        sleeper_internal(b, links, model.loads._replace(signal=constant_signal(0.0)), t0 + u, zeros, zeros, cst)
         part = with_load - b.fext
         (fl, fr), (ll, lr) = _interp(table, u)
         for g, (fv, flat) in enumerate(((fl, ll), (fr, lr))):
