@@ -6,7 +6,7 @@ clumps, walls). Other loops (sleeper only, coupled) reuse the same stage kernels
 
 import numpy as np
 
-from ._jit import BLOCK, dual, jit, prange
+from ._jit import BLOCK, dual, jit, prange, specialised
 from .contact.law import _hertzian
 from .contact.pairs import pair_forces, pair_forces_serial
 from .contact.sphere_totals import sphere_block, sphere_block_linear
@@ -134,3 +134,14 @@ def advance_ballast(bodies, spheres, pairs, walls, mats, params, laws, clock, st
     move_walls(walls, clock[0])
     sum_wall_forces(walls)
     return status, n, worst
+
+
+# the step loop of a run that never uses the parallel kernels (one thread, or a small scene):
+# numba compiles every callee of a loop, both branches of ``if parallel`` included, so with
+# ``advance_ballast`` alone such a run would compile the parallel kernels too
+advance_ballast_serial = jit(
+    specialised(
+        advance_ballast.py_func, "_serial_only",
+        pair_forces=pair_forces_serial, totals_and_bodies=totals_and_bodies_serial,
+    )
+)  # fmt: skip

@@ -8,7 +8,7 @@ links + contact reactions + prescribed load), then the shared integrator and ``c
 
 import math
 
-from ._jit import jit
+from ._jit import jit, specialised
 from .advance import check_step
 from .contact.pairs import pair_forces, pair_forces_serial
 from .contact.sleeper import node_displacement2, parallel_pays, sleeper_contact_forces, sleeper_contact_forces_serial
@@ -238,8 +238,20 @@ def coupled_steps(bodies, spheres, pairs, walls, mats, params, laws, links, load
     return status, n, worst, changed
 
 
+# the coupled loop of a run that never uses the parallel kernels, with no reference to them
+# (as dem.advance.advance_ballast_serial: numba would compile them for the dead branch)
+coupled_steps_serial = jit(
+    specialised(
+        coupled_steps.py_func, "_serial_only", pair_forces=pair_forces_serial, sphere_forces=sphere_forces_serial,
+        sleeper_contact_forces=sleeper_contact_forces_serial, integrate_bodies=integrate_bodies_serial,
+    )
+)  # fmt: skip
+
+
 def advance_coupled(bodies, spheres, pairs, walls, mats, params, laws, links, loads, sc, clock, step, max_steps,
                     t_end, parallel):  # fmt: skip
-    """:func:`coupled_steps` called from Python; ``laws`` is Scene.laws (the law of each pair family)."""
-    return coupled_steps(bodies, spheres, pairs, walls, mats, params, laws, links, loads, sc, clock, step,
-                            max_steps, t_end, parallel)  # fmt: skip
+    """:func:`coupled_steps` (or its serial-only twin) called from Python; ``laws`` is
+    Scene.laws (the law of each pair family)."""
+    steps = coupled_steps if parallel else coupled_steps_serial
+    return steps(bodies, spheres, pairs, walls, mats, params, laws, links, loads, sc, clock, step, max_steps, t_end,
+                 parallel)  # fmt: skip

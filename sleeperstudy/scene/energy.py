@@ -20,8 +20,8 @@ from __future__ import annotations
 
 import dataclasses
 
-from ..dem.contact.pairs import pair_forces
-from ..dem.contact.sphere_totals import sphere_forces
+from ..dem.contact.pairs import pair_forces, pair_forces_serial
+from ..dem.contact.sphere_totals import sphere_forces, sphere_forces_serial
 from ..dem.energy import link_energy, sleeper_contact_energy
 from ..dem.state import P_DT, P_E_DAMP, P_E_LOADS, P_E_PLASTIC, P_E_SLIP, P_E_VISC, P_E_WALLS
 from . import engine
@@ -64,8 +64,11 @@ def snapshot_fresh(scene: engine.Scene, model=None) -> dict:
     c = dataclasses.replace(scene, bodies=dup(scene.bodies), spheres=dup(scene.spheres), walls=dup(scene.walls),
                             pairs=dup(scene.pairs), params=scene.params.copy())  # fmt: skip
     c.params[P_DT] = 0.0
-    pair_forces(c.bodies, c.spheres, c.pairs, c.mats, c.params, c.laws)
-    sphere_forces(c.bodies, c.spheres, c.pairs, c.walls, c.mats, c.params, c.laws)
+    # the twins the step loop uses (a run that never goes parallel compiles no parallel kernel)
+    parallel = engine.use_parallel(c)
+    pairs_fn, spheres_fn = (pair_forces, sphere_forces) if parallel else (pair_forces_serial, sphere_forces_serial)
+    pairs_fn(c.bodies, c.spheres, c.pairs, c.mats, c.params, c.laws)
+    spheres_fn(c.bodies, c.spheres, c.pairs, c.walls, c.mats, c.params, c.laws)
     return snapshot(c, model)
 
 

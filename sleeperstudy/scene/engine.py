@@ -14,7 +14,7 @@ import numpy as np
 
 from ..dem import diagnostics, neighbours, timestep
 from ..dem._jit import AUTO_MIN_ITEMS
-from ..dem.advance import advance_ballast
+from ..dem.advance import advance_ballast, advance_ballast_serial
 from ..dem.integrate import place_spheres, update_omega
 from ..dem.state import (
     DT_CRITICAL,
@@ -166,9 +166,11 @@ def use_parallel(scene: Scene) -> bool:
 
 
 def _advance_ballast(scene: Scene, n: int, t_end: float):
-    return advance_ballast(
+    parallel = use_parallel(scene)
+    steps = advance_ballast if parallel else advance_ballast_serial  # the latter compiles no parallel kernel
+    return steps(
         scene.bodies, scene.spheres, scene.pairs, scene.walls, scene.mats, scene.params, scene.laws,
-        scene.clock, scene.step, n, t_end, use_parallel(scene),
+        scene.clock, scene.step, n, t_end, parallel,
     )  # fmt: skip
 
 
