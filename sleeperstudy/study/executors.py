@@ -178,7 +178,7 @@ def run_local(
     states = plan(graph, store)
     outcome = Outcome()
     todo: list[RunNode] = []
-    for node in graph.order():
+    for node in graph.depth_first():  # a ready run of a started chain goes before a new bed
         if states[node.key] == "done":
             outcome.states[node.key] = "skipped"
         else:  # a run held by a live process is refused (or waited for) by its writer lock

@@ -100,6 +100,21 @@ class RunGraph:
         """Topological order: all beds, then placements, then loads."""
         return [n for p in PHASES for n in self.by_phase(p)]
 
+    def depth_first(self) -> list[RunNode]:
+        """Each bed followed by every run that depends on it (its placement, then that
+        placement's loads), the beds in :meth:`order`: the order a study starts its runs in, so
+        that a bed's whole chain finishes early and an interrupted study leaves whole chains."""
+        children: dict[str | None, list[RunNode]] = {}
+        for node in self.order():
+            children.setdefault(node.parent, []).append(node)
+        out: list[RunNode] = []
+        stack = list(reversed(children.get(None, [])))
+        while stack:
+            node = stack.pop()
+            out.append(node)
+            stack.extend(reversed(children.get(node.key, [])))
+        return out
+
     def upstream(self, key: str) -> list[str]:
         """Keys of every run ``key`` depends on, nearest first."""
         out = []

@@ -49,6 +49,13 @@ def test_rerun_skips_everything(tmp_path, calls):
     assert {p: p.read_bytes() for p in store.root.rglob("*") if p.is_file()} == before
 
 
+def test_a_study_finishes_each_beds_chain_before_it_starts_the_next_bed(tmp_path, calls):
+    graph = _quick_graph()
+    assert run_local(graph, RunStore(tmp_path / "runs"), study_fakes.RUNNERS, workers=1).ok
+    phases = [c.split()[0] for c in calls()]
+    assert phases == ["bed", "placement", "load", "load"] * 2  # results of whole chains come early
+
+
 def test_placement_is_shared_by_every_fmax(tmp_path, calls):
     graph = build_graph(parse_study('name = "a"\n[[sweep]]\nseed = [3]\nfmax = [30e3, 40e3, 50e3]').expand())
     assert run_local(graph, RunStore(tmp_path), study_fakes.RUNNERS, workers=1).ok

@@ -57,3 +57,15 @@ def test_payload_round_trip_checks_the_id():
         assert "hashes to" in str(err)
     else:  # pragma: no cover
         raise AssertionError("a payload with a wrong id was accepted")
+
+
+def test_depth_first_order_puts_each_beds_chain_right_after_it():
+    graph = build_graph(parse_study('name = "d"\n[[sweep]]\nseed = [1, 2, 3]\nfmax = [30e3, 40e3]\n').expand())
+    order = graph.depth_first()
+    assert sorted(n.key for n in order) == sorted(graph.nodes)
+    seen = set()
+    for node in order:  # topological: every run after its upstream run
+        assert node.parent is None or node.parent in seen
+        seen.add(node.key)
+    assert [n.phase for n in order] == ["bed", "placement", "load", "load"] * 3
+    assert [n.config.seed for n in order] == [1] * 4 + [2] * 4 + [3] * 4
