@@ -34,7 +34,7 @@ from collections import namedtuple
 
 import numpy as np
 
-from ._jit import jit
+from ._jit import inlined, jit
 from .quaternion import rotate4
 from .state import (
     N_SIGNAL,
@@ -186,6 +186,49 @@ def rotation_vector(w, x, y, z):
     return f * x, f * y, f * z
 
 
+@inlined
+def shear_force(a0, a1, a2, c0, c1, c2, n0, n1, n2, ks, L):
+    """Shear force on i, -ks L (m - (m.n) n), m the mean of the directions the nodes carry
+    (a, c: e_i and e_j turned by the nodes' orientations)."""
+    m0 = 0.5 * (a0 + c0)
+    m1 = 0.5 * (a1 + c1)
+    m2 = 0.5 * (a2 + c2)
+    mn = m0 * n0 + m1 * n1 + m2 * n2
+    return -ks * L * (m0 - mn * n0), -ks * L * (m1 - mn * n1), -ks * L * (m2 - mn * n2)
+
+
+@inlined
+def relative_rotation(w1, x1, y1, z1, w2, x2, y2, z2, pw, px, py, pz):
+    """The relative rotation beyond the creation pose in the world frame, q2 p q1^* with
+    p = q0^* (D = R_j R_rel0^T R_i^T)."""
+    rw = w2 * pw - x2 * px - y2 * py - z2 * pz
+    rx = w2 * px + x2 * pw + y2 * pz - z2 * py
+    ry = w2 * py - x2 * pz + y2 * pw + z2 * px
+    rz = w2 * pz + x2 * py - y2 * px + z2 * pw
+    return (
+        rw * w1 + rx * x1 + ry * y1 + rz * z1,
+        -rw * x1 + rx * w1 - ry * z1 + rz * y1,
+        -rw * y1 + rx * z1 + ry * w1 - rz * x1,
+        -rw * z1 - rx * y1 + ry * x1 + rz * w1,
+    )
+
+
+@inlined
+def link_moments(p0, p1, p2, n0, n1, n2, kr, ktw, fs0, fs1, fs2, L):
+    """Bending and twist moment on i (kr phi_b + ktw phi_t of the rotation vector phi) and the
+    shear force's moment about the link's midpoint, (L/2) n x fs."""
+    pt = p0 * n0 + p1 * n1 + p2 * n2
+    h = 0.5 * L
+    return (
+        kr * (p0 - pt * n0) + ktw * pt * n0,
+        kr * (p1 - pt * n1) + ktw * pt * n1,
+        kr * (p2 - pt * n2) + ktw * pt * n2,
+        h * (n1 * fs2 - n2 * fs1),
+        h * (n2 * fs0 - n0 * fs2),
+        h * (n0 * fs1 - n1 * fs0),
+    )
+
+
 @jit
 def link_range(lo, hi, bodies, links):
     """Forces of links lo .. hi-1 (per-link storage); returns how many changed state.
@@ -241,14 +284,7 @@ def link_range(lo, hi, bodies, links):
         # shear: u_s = -L (m - (m.n) n), m = mean of the directions the nodes carry
         a0, a1, a2 = rotate4(w1, x1, y1, z1, l_e_i[l, 0], l_e_i[l, 1], l_e_i[l, 2])
         c0, c1, c2 = rotate4(w2, x2, y2, z2, l_e_j[l, 0], l_e_j[l, 1], l_e_j[l, 2])
-        m0 = 0.5 * (a0 + c0)
-        m1 = 0.5 * (a1 + c1)
-        m2 = 0.5 * (a2 + c2)
-        mn = m0 * n0 + m1 * n1 + m2 * n2
-        ks = l_ks[l]
-        fs0 = -ks * L * (m0 - mn * n0)
-        fs1 = -ks * L * (m1 - mn * n1)
-        fs2 = -ks * L * (m2 - mn * n2)
+        fs0, fs1, fs2 = shear_force(a0, a1, a2, c0, c1, c2, n0, n1, n2, l_ks[l], L)
         if st == COHESIVE and fs0 * fs0 + fs1 * fs1 + fs2 * fs2 > l_fs_max[l] * l_fs_max[l]:
             l_state[l] = COHESION_LOST
             st = COHESION_LOST
@@ -265,25 +301,9 @@ def link_range(lo, hi, bodies, links):
             continue
         # relative rotation in the world frame: D = R_j R_rel0^T R_i^T, q = q2 q0^* q1^*
         pw, px, py, pz = l_q0[l, 0], -l_q0[l, 1], -l_q0[l, 2], -l_q0[l, 3]
-        rw = w2 * pw - x2 * px - y2 * py - z2 * pz
-        rx = w2 * px + x2 * pw + y2 * pz - z2 * py
-        ry = w2 * py - x2 * pz + y2 * pw + z2 * px
-        rz = w2 * pz + x2 * py - y2 * px + z2 * pw
-        dw = rw * w1 + rx * x1 + ry * y1 + rz * z1
-        dxq = -rw * x1 + rx * w1 - ry * z1 + rz * y1
-        dyq = -rw * y1 + rx * z1 + ry * w1 - rz * x1
-        dzq = -rw * z1 - rx * y1 + ry * x1 + rz * w1
+        dw, dxq, dyq, dzq = relative_rotation(w1, x1, y1, z1, w2, x2, y2, z2, pw, px, py, pz)
         p0, p1, p2 = rotation_vector(dw, dxq, dyq, dzq)
-        pt = p0 * n0 + p1 * n1 + p2 * n2
-        kr = l_kr[l]
-        ktw = l_ktw[l]
-        mb0 = kr * (p0 - pt * n0) + ktw * pt * n0
-        mb1 = kr * (p1 - pt * n1) + ktw * pt * n1
-        mb2 = kr * (p2 - pt * n2) + ktw * pt * n2
-        h = 0.5 * L
-        ms0 = h * (n1 * fs2 - n2 * fs1)
-        ms1 = h * (n2 * fs0 - n0 * fs2)
-        ms2 = h * (n0 * fs1 - n1 * fs0)
+        mb0, mb1, mb2, ms0, ms1, ms2 = link_moments(p0, p1, p2, n0, n1, n2, l_kr[l], l_ktw[l], fs0, fs1, fs2, L)
         l_f_n[l] = f_n
         l_force[l, 0] = f_n * n0 + fs0
         l_force[l, 1] = f_n * n1 + fs1

@@ -19,7 +19,7 @@ import math
 import numpy as np
 
 from ._jit import inlined, jit
-from .links import COHESIVE, link_range
+from .links import COHESIVE, link_moments, link_range, relative_rotation, shear_force
 from .quaternion import rotate4
 
 _rotate4 = inlined(rotate4.py_func)
@@ -110,26 +110,11 @@ def _law_pass(cst, base, buf):
         c0, c1, c2 = _rotate4(
             w2, x2, y2, z2, cst[base + C_EJ0 * CHUNK + k], cst[base + C_EJ1 * CHUNK + k], cst[base + C_EJ2 * CHUNK + k]
         )
-        m0 = 0.5 * (a0 + c0)
-        m1 = 0.5 * (a1 + c1)
-        m2 = 0.5 * (a2 + c2)
-        mn = m0 * n0 + m1 * n1 + m2 * n2
-        ks = cst[base + C_KS * CHUNK + k]
-        fs0 = -ks * L * (m0 - mn * n0)
-        fs1 = -ks * L * (m1 - mn * n1)
-        fs2 = -ks * L * (m2 - mn * n2)
-        pw = cst[base + C_PW * CHUNK + k]
-        px = cst[base + C_PX * CHUNK + k]
-        py = cst[base + C_PY * CHUNK + k]
-        pz = cst[base + C_PZ * CHUNK + k]
-        rw = w2 * pw - x2 * px - y2 * py - z2 * pz
-        rx = w2 * px + x2 * pw + y2 * pz - z2 * py
-        ry = w2 * py - x2 * pz + y2 * pw + z2 * px
-        rz = w2 * pz + x2 * py - y2 * px + z2 * pw
-        dw = rw * w1 + rx * x1 + ry * y1 + rz * z1
-        dxq = -rw * x1 + rx * w1 - ry * z1 + rz * y1
-        dyq = -rw * y1 + rx * z1 + ry * w1 - rz * x1
-        dzq = -rw * z1 - rx * y1 + ry * x1 + rz * w1
+        fs0, fs1, fs2 = shear_force(a0, a1, a2, c0, c1, c2, n0, n1, n2, cst[base + C_KS * CHUNK + k], L)
+        dw, dxq, dyq, dzq = relative_rotation(
+            w1, x1, y1, z1, w2, x2, y2, z2, cst[base + C_PW * CHUNK + k], cst[base + C_PX * CHUNK + k],
+            cst[base + C_PY * CHUNK + k], cst[base + C_PZ * CHUNK + k],
+        )  # fmt: skip
         # dem.links.rotation_vector's series branch; its sign flip as a select (exact)
         flip = dw < 0.0
         dxq = -dxq if flip else dxq
@@ -138,16 +123,9 @@ def _law_pass(cst, base, buf):
         s2 = dxq * dxq + dyq * dyq + dzq * dzq
         f = 2.0 + s2 * (1.0 / 3.0 + s2 * (3.0 / 20.0 + s2 * (5.0 / 56.0 + s2 * (35.0 / 576.0))))
         p0, p1, p2 = f * dxq, f * dyq, f * dzq
-        pt = p0 * n0 + p1 * n1 + p2 * n2
-        kr = cst[base + C_KR * CHUNK + k]
-        ktw = cst[base + C_KTW * CHUNK + k]
-        mb0 = kr * (p0 - pt * n0) + ktw * pt * n0
-        mb1 = kr * (p1 - pt * n1) + ktw * pt * n1
-        mb2 = kr * (p2 - pt * n2) + ktw * pt * n2
-        h = 0.5 * L
-        ms0 = h * (n1 * fs2 - n2 * fs1)
-        ms1 = h * (n2 * fs0 - n0 * fs2)
-        ms2 = h * (n0 * fs1 - n1 * fs0)
+        mb0, mb1, mb2, ms0, ms1, ms2 = link_moments(
+            p0, p1, p2, n0, n1, n2, cst[base + C_KR * CHUNK + k], cst[base + C_KTW * CHUNK + k], fs0, fs1, fs2, L
+        )
         fs_max = cst[base + C_FS_MAX * CHUNK + k]
         slow = (
             (buf[I_STATE * CHUNK + k] != COHESIVE)

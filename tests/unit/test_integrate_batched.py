@@ -2,12 +2,10 @@
 block (dem.integrate.integrate_block) gives, and its rotation loop compiles to SIMD code."""
 
 import copy
-import os
-import subprocess
-import sys
 
 import numpy as np
 import pytest
+from simd_probe import vector_markers
 
 from sleeperstudy.dem import integrate_batched
 from sleeperstudy.dem.integrate import integrate_block
@@ -60,18 +58,9 @@ def test_batched_integrator_block_is_bit_identical_to_the_one_pass_block(lam):
     assert not np.array_equal(b0.quat, bodies.quat)  # the bodies did turn
 
 
-SIMD_PROBE = """
-import numpy as np
-from sleeperstudy.dem import integrate_batched as ib
-ib._rotor_pass(ib.CHUNK, np.ones(ib.N_ROWS * ib.CHUNK), 1e-6, 0.1)
-ir = ib._rotor_pass.inspect_llvm(ib._rotor_pass.signatures[0])
-print("x double>" in ir, "sqrt.v" in ir)
-"""
-
-
 def test_batched_rotation_loop_compiles_to_simd_code(tmp_path):
-    # a fresh numba cache, so the kernel is compiled here and its LLVM IR can be read
-    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"), NUMBA_NUM_THREADS="1")
-    out = subprocess.run([sys.executable, "-c", SIMD_PROBE], env=env, capture_output=True, text=True, timeout=600)
-    assert out.returncode == 0, out.stderr[-2000:]
-    assert out.stdout.split() == ["True", "True"]
+    setup = (
+        "import numpy as np\nfrom sleeperstudy.dem import integrate_batched as ib\n"
+        "ib._rotor_pass(ib.CHUNK, np.ones(ib.N_ROWS * ib.CHUNK), 1e-6, 0.1)"
+    )
+    assert vector_markers(setup, "ib._rotor_pass", tmp_path / "cache") == ["True", "True"]

@@ -3,11 +3,9 @@
 code."""
 
 import copy
-import os
-import subprocess
-import sys
 
 import numpy as np
+from simd_probe import vector_markers
 
 from sleeperstudy.dem import links_batched as lb
 from sleeperstudy.dem.links import BROKEN, COHESION_LOST, COHESIVE, link_range, make_links
@@ -70,18 +68,9 @@ def test_links_that_break_lose_cohesion_or_turn_far_take_the_one_pass_branch_bit
     assert {COHESIVE, COHESION_LOST, BROKEN} <= states and np.count_nonzero(one.state == COHESIVE) > nl // 2
 
 
-SIMD_PROBE = """
-import numpy as np
-from sleeperstudy.dem import links_batched as lb
-lb._law_pass(np.ones(lb.N_CONST * lb.CHUNK), 0, np.ones((lb.N_IN + lb.N_OUT) * lb.CHUNK))
-ir = lb._law_pass.inspect_llvm(lb._law_pass.signatures[0])
-print("x double>" in ir, "sqrt.v" in ir)
-"""
-
-
 def test_batched_link_law_compiles_to_simd_code(tmp_path):
-    # a fresh numba cache, so the kernel is compiled here and its LLVM IR can be read
-    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"), NUMBA_NUM_THREADS="1")
-    out = subprocess.run([sys.executable, "-c", SIMD_PROBE], env=env, capture_output=True, text=True, timeout=600)
-    assert out.returncode == 0, out.stderr[-2000:]
-    assert out.stdout.split() == ["True", "True"]
+    setup = (
+        "import numpy as np\nfrom sleeperstudy.dem import links_batched as lb\n"
+        "lb._law_pass(np.ones(lb.N_CONST * lb.CHUNK), 0, np.ones((lb.N_IN + lb.N_OUT) * lb.CHUNK))"
+    )
+    assert vector_markers(setup, "lb._law_pass", tmp_path / "cache") == ["True", "True"]

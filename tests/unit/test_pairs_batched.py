@@ -2,12 +2,10 @@
 block gives, and its law loop compiles to SIMD code."""
 
 import copy
-import os
-import subprocess
-import sys
 
 import numpy as np
 from scenes import spheres_scene
+from simd_probe import vector_markers
 
 from sleeperstudy.dem._jit import BLOCK
 from sleeperstudy.dem.contact import pairs, pairs_batched
@@ -63,20 +61,11 @@ def test_batched_linear_block_is_bit_identical_to_the_one_pass_block():
         np.testing.assert_array_equal(getattr(batched.pairs, name), getattr(one_pass.pairs, name), err_msg=name)
 
 
-SIMD_PROBE = """
-import numpy as np
-from sleeperstudy.dem.contact import pairs_batched as pb
-pb._law_pass(pb.CHUNK, np.ones((pb.N_IN + pb.N_OUT) * pb.CHUNK), 1e-6, 0.1)
-ir = pb._law_pass.inspect_llvm(pb._law_pass.signatures[0])
-print("x double>" in ir, "sqrt.v" in ir)
-"""
-
-
 def test_batched_law_loop_compiles_to_simd_code(tmp_path):
-    # a fresh numba cache, so the kernel is compiled here and its LLVM IR can be read; LLVM
-    # leaves the loop scalar when it calls out or needs too many alias checks (the module
-    # docstring); every target numba supports has at least 2-wide double vectors
-    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"), NUMBA_NUM_THREADS="1")
-    out = subprocess.run([sys.executable, "-c", SIMD_PROBE], env=env, capture_output=True, text=True, timeout=600)
-    assert out.returncode == 0, out.stderr[-2000:]
-    assert out.stdout.split() == ["True", "True"]
+    # LLVM leaves the loop scalar when it calls out or needs too many alias checks (the module
+    # docstring)
+    setup = (
+        "import numpy as np\nfrom sleeperstudy.dem.contact import pairs_batched as pb\n"
+        "pb._law_pass(pb.CHUNK, np.ones((pb.N_IN + pb.N_OUT) * pb.CHUNK), 1e-6, 0.1)"
+    )
+    assert vector_markers(setup, "pb._law_pass", tmp_path / "cache") == ["True", "True"]
