@@ -95,6 +95,18 @@ def inlined(fn):
     return numba.njit(inline="always", **_FLAGS)(fn)
 
 
+@inlined
+def folded(q, n):
+    """The block that iteration q of a ``prange`` over n blocks works on: 0, n-1, 1, n-2, ...
+    numba hands each thread a contiguous range of iterations, so folded each thread gets two
+    ranges from opposite ends of the spatially sorted scene, and a density gradient along the
+    sort order (a bed is denser at its floor than at its top: 56 % of the bench bed's listed
+    pairs lie in its lower half) is shared evenly. Results do not change: every block's
+    ledger is summed in block order after the loop."""
+    h = q // 2
+    return h if q % 2 == 0 else n - 1 - h
+
+
 def pjit(fn):
     """Parallel kernel: its ``prange`` loops are owner-computes (no shared writes)."""
     return numba.njit(parallel=True, **_FLAGS)(fn)

@@ -6,7 +6,7 @@ clumps, walls). Other loops (sleeper only, coupled) reuse the same stage kernels
 
 import numpy as np
 
-from ._jit import BLOCK, dual, jit, prange, specialised
+from ._jit import BLOCK, dual, folded, jit, prange, specialised
 from .contact.law import _hertzian
 from .contact.pairs import pair_forces, pair_forces_serial
 from .contact.sphere_totals import sphere_block, sphere_block_linear
@@ -75,7 +75,8 @@ def _totals_and_bodies(bodies, spheres, pairs, walls, mats, params, laws):
     speed_max = 0.0
     bad = 0
     work = np.zeros((nblocks, 5))
-    for c in prange(nblocks):
+    for q in prange(nblocks):
+        c = folded(q, nblocks)
         lo = c * BLOCK
         hi = min(nb, lo + BLOCK)
         if hertzian:

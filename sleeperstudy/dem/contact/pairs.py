@@ -9,7 +9,7 @@ import math
 
 import numpy as np
 
-from .._jit import BLOCK, dual, jit, prange, specialised
+from .._jit import BLOCK, dual, folded, jit, prange, specialised
 from ..state import FAMILY_PAIR, L_MODEL, M_E, M_MU, M_NU, P_DT, P_E_PLASTIC, P_E_SLIP, P_E_VISC, P_XI
 from .law import LINEAR, SCALED, _hertzian, released_energy, released_energy_linear, respond, respond_linear
 from .pairs_batched import pair_block_batched
@@ -156,7 +156,8 @@ def _pair_forces(bodies, spheres, pairs, mats, params, laws):
     nblocks = (ns + BLOCK - 1) // BLOCK
     worst = 0.0
     work = np.zeros((nblocks, 3))
-    for c in prange(nblocks):
+    for q in prange(nblocks):
+        c = folded(q, nblocks)
         lo = c * BLOCK
         hi = min(ns, lo + BLOCK)
         if hertzian:

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from .._jit import BLOCK, dual, inlined, jit, prange, specialised
+from .._jit import BLOCK, dual, folded, inlined, jit, prange, specialised
 from ..state import (
     FAMILY_WALL,
     L_MODEL,
@@ -294,7 +294,8 @@ def _sphere_forces(bodies, spheres, pairs, walls, mats, params, laws):
     nblocks = (ns + BLOCK - 1) // BLOCK
     worst = 0.0
     work = np.zeros((nblocks, 4))
-    for c in prange(nblocks):
+    for q in prange(nblocks):
+        c = folded(q, nblocks)
         lo = c * BLOCK
         hi = min(ns, lo + BLOCK)
         if hertzian:
