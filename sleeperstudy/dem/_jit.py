@@ -89,6 +89,25 @@ def jit(fn):
     return numba.njit(**_FLAGS)(fn)
 
 
+class _UnaliasedArrays(numba.core.compiler.CompilerBase):
+    """numba's nopython pipeline with its ``noalias`` flag set: LLVM is told that no two array
+    arguments share memory, so it may vectorise a loop that gathers from some arrays and stores
+    into another (without the promise it cannot check the overlap of a gather at run time and
+    leaves the loop scalar)."""
+
+    def define_pipelines(self):
+        self.state.flags.noalias = True
+        pm = numba.core.compiler.DefaultPassBuilder.define_nopython_pipeline(self.state)
+        pm.finalize()
+        return [pm]
+
+
+def jit_unaliased(fn):
+    """Serial kernel whose array arguments are distinct, non-overlapping arrays: the caller
+    guarantees it (numba cannot check), and in return LLVM may vectorise gathers."""
+    return numba.njit(pipeline_class=_UnaliasedArrays, **_FLAGS)(fn)
+
+
 def inlined(fn):
     """Serial kernel that numba inlines into its callers' code (a loop LLVM is to vectorise
     must not call out)."""

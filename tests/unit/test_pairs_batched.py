@@ -66,6 +66,8 @@ def test_batched_law_loop_compiles_to_simd_code(tmp_path):
     # docstring)
     setup = (
         "import numpy as np\nfrom sleeperstudy.dem.contact import pairs_batched as pb\n"
-        "pb._law_pass(pb.CHUNK, np.ones((pb.N_IN + pb.N_OUT) * pb.CHUNK), 1e-6, 0.1)"
+        "C = pb.CHUNK\nk = np.zeros(C, np.int64)\nv = np.ones((4, 3))\n"
+        "pb._law_pass(0, C, k, k, k, v, np.ones(4), k, k, v, v, v, v, np.ones(4), np.ones((2, 6)), "
+        "np.empty(pb.N_OUT * C), 1e-6, 0.1)"
     )
     assert vector_markers(setup, "pb._law_pass", tmp_path / "cache") == ["True", "True"]
