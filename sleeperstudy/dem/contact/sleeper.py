@@ -115,198 +115,234 @@ SleeperContacts = namedtuple(
 
 
 @jit
-def _match_slots(sc, ci, s, nsel, taken, slot_of, E_s, r, nu_s, E_x, r_x, nu_x, cos_merge, model, law, slip):
-    """Step 4: give each selected contact of candidate ci (sphere s) the free old slot with
-    the closest normal (slot_of[k]), drop the springs of slots whose contact ended (their
-    energy is added to ``slip`` [J], which is returned), then give new contacts free slots."""
-    taken[:] = 0
-    slot_of[:] = -1
-    for k in range(nsel):
-        best = -1
-        best_c = cos_merge
-        for q in range(MAXC):
-            if sc.hactive[s, q] == 0 or taken[q]:
-                continue
-            c = (
-                sc.c_normal[ci, k, 0] * sc.hnormal[s, q, 0]
-                + sc.c_normal[ci, k, 1] * sc.hnormal[s, q, 1]
-                + sc.c_normal[ci, k, 2] * sc.hnormal[s, q, 2]
-            )
-            if c > best_c:
-                best_c = c
-                best = q
-        if best >= 0:
-            taken[best] = 1
-            slot_of[k] = best
-    for q in range(MAXC):
-        if not taken[q]:
-            # a slot whose contact ended drops its shear spring: the energy is dissipated
-            h2 = sc.hist[s, q, 0] ** 2 + sc.hist[s, q, 1] ** 2 + sc.hist[s, q, 2] ** 2
-            if h2 > 0.0:
-                slip += released_energy(
-                    model, law, E_s, r, nu_s, E_x, r_x, nu_x, sc.hoverlap[s, q], sc.hdamage[s, q], 0.0, h2
-                )
-            sc.hactive[s, q] = 0
-            sc.hist[s, q, 0] = 0.0
-            sc.hist[s, q, 1] = 0.0
-            sc.hist[s, q, 2] = 0.0
-            sc.hdamage[s, q] = 0.0  # separated: the damage is forgotten
-            sc.hoverlap[s, q] = 0.0
-    for k in range(nsel):
-        if slot_of[k] < 0:
+def _match_slots(lo, hi, cand_sphere, s_radius, s_mat, mats, R, E_x, nu_x, wall_like, cos_merge, model, law, hactive,
+                 hnormal, hist, hoverlap, hdamage, c_normal, nsel_of, slot_of, released, has_released):  # fmt: skip
+    """Step 4, for candidates lo .. hi-1 (sphere s each): give each selected contact the free
+    old slot with the closest normal (slot_of[ci - lo, k]), drop the springs of slots whose
+    contact ended (their energy into released[ci - lo, q], flagged in has_released, for
+    :func:`_contact_forces` to add to the slip work in the one-pass order), then give new
+    contacts free slots."""
+    taken = np.zeros(MAXC, np.int64)
+    for ci in range(lo, hi):
+        s = cand_sphere[ci]
+        r = s_radius[s]
+        ms = s_mat[s]
+        E_s = mats[ms, M_E]
+        nu_s = mats[ms, M_NU]
+        r_x = r if wall_like else R  # the sleeper's radius in the stiffness
+        nsel = nsel_of[ci - lo]
+        slots = slot_of[ci - lo]
+        taken[:] = 0
+        slots[:] = -1
+        has_released[ci - lo, :] = False
+        for k in range(nsel):
+            best = -1
+            best_c = cos_merge
             for q in range(MAXC):
-                if not taken[q]:
-                    taken[q] = 1
-                    slot_of[k] = q
-                    break
-    return slip
+                if hactive[s, q] == 0 or taken[q]:
+                    continue
+                c = (
+                    c_normal[ci, k, 0] * hnormal[s, q, 0]
+                    + c_normal[ci, k, 1] * hnormal[s, q, 1]
+                    + c_normal[ci, k, 2] * hnormal[s, q, 2]
+                )
+                if c > best_c:
+                    best_c = c
+                    best = q
+            if best >= 0:
+                taken[best] = 1
+                slots[k] = best
+        for q in range(MAXC):
+            if not taken[q]:
+                # a slot whose contact ended drops its shear spring: the energy is dissipated
+                h2 = hist[s, q, 0] ** 2 + hist[s, q, 1] ** 2 + hist[s, q, 2] ** 2
+                if h2 > 0.0:
+                    released[ci - lo, q] = released_energy(
+                        model, law, E_s, r, nu_s, E_x, r_x, nu_x, hoverlap[s, q], hdamage[s, q], 0.0, h2
+                    )
+                    has_released[ci - lo, q] = True
+                hactive[s, q] = 0
+                hist[s, q, 0] = 0.0
+                hist[s, q, 1] = 0.0
+                hist[s, q, 2] = 0.0
+                hdamage[s, q] = 0.0  # separated: the damage is forgotten
+                hoverlap[s, q] = 0.0
+        for k in range(nsel):
+            if slots[k] < 0:
+                for q in range(MAXC):
+                    if not taken[q]:
+                        taken[q] = 1
+                        slots[k] = q
+                        break
 
 
 @jit
-def _contact_forces(bodies, spheres, sc, ci, s, nsel, sel, slot_of, x0, x1, x2, r, R, E_s, nu_s, mu_s, E_x, r_x, nu_x,
-                    mu_x, dt, xi, model, law, worst, slip, visc, plastic):  # fmt: skip
-    """Step 5: the law's force for each selected contact of candidate ci (sphere s) in its
-    slot, added to the sphere; the reaction, its moment about the skeleton point, the nodes
-    and weights that share them, the point, overlap and kn go to the c_* rows. Returns the
-    running (largest overlap / r, slip work, viscous work, plastic work). With an under-sleeper
-    pad (law[L_LAYER] > 0) the law runs at the contact's share of the overlap (dem.contact.layer)
-    and kn is the series stiffness; the force, and so the node shares, are the law's; the
-    largest overlap / r is that of the contact's share.
+def _contact_forces(lo, hi, cand_sphere, s_pos, s_radius, s_mat, mats, R, E_x, nu_x, mu_x, wall_like, dt, xi, model,
+                    law, b_pos, b_vel, b_omega, b_mass, s_body, s_force, s_torque, s_plastic, node_body, s_d, s_p,
+                    s_nodes, s_w, s_key, hist, hdamage, hoverlap, hactive, hnormal, c_normal, c_nodes, c_w, c_force,
+                    c_torque, c_point, c_overlap, c_kn, c_key, c_sphere, nsel_of, sel_of, slot_of, released,
+                    has_released):  # fmt: skip
+    """Step 5, for candidates lo .. hi-1 (sphere s each): the law's force for each selected
+    contact in its slot, added to the sphere; the reaction, its moment about the skeleton
+    point, the nodes and weights that share them, the point, overlap and kn go to the c_* rows.
+    Returns (largest overlap / r, slip work incl. the springs released in step 4, viscous
+    work, plastic work), each summed candidate by candidate as one pass of steps 4 and 5 would.
+    With an under-sleeper pad (law[L_LAYER] > 0) the law runs at the contact's share of the
+    overlap (dem.contact.layer) and kn is the series stiffness; the force, and so the node
+    shares, are the law's; the largest overlap / r is that of the contact's share.
 
     Fused on purpose: each contact's force, reaction and node shares in one pass, as the slot's
     data is in cache.
     """
-    pos = bodies.pos
-    b = spheres.body[s]
-    X0, X1, X2 = pos[b, 0], pos[b, 1], pos[b, 2]
-    m_eff = bodies.mass[b]
-    k_pad = layer_stiffness(law, r)
-    for k in range(nsel):
-        a = sel[k]
-        q = slot_of[k]
-        n0, n1, n2 = sc.c_normal[ci, k, 0], sc.c_normal[ci, k, 1], sc.c_normal[ci, k, 2]
-        overlap = R + r - sc.s_d[ci, a]
-        lever = r - 0.5 * overlap
-        c0 = x0 + lever * n0
-        c1 = x1 + lever * n1
-        c2 = x2 + lever * n2
-        sp0, sp1, sp2 = sc.s_p[ci, a, 0], sc.s_p[ci, a, 1], sc.s_p[ci, a, 2]
-        # velocity of the sleeper at c: interpolated node motion + mean spin about the lever
-        v0 = 0.0
-        v1 = 0.0
-        v2 = 0.0
-        w0 = 0.0
-        w1 = 0.0
-        w2 = 0.0
-        for e in range(3):
-            nd = sc.s_nodes[ci, a, e]
-            sc.c_nodes[ci, k, e] = nd
-            wt = sc.s_w[ci, a, e]
-            sc.c_w[ci, k, e] = wt
-            if nd >= 0:
-                bn = sc.node_body[nd]
-                v0 += wt * bodies.vel[bn, 0]
-                v1 += wt * bodies.vel[bn, 1]
-                v2 += wt * bodies.vel[bn, 2]
-                w0 += wt * bodies.omega[bn, 0]
-                w1 += wt * bodies.omega[bn, 1]
-                w2 += wt * bodies.omega[bn, 2]
-        l0, l1, l2 = c0 - sp0, c1 - sp1, c2 - sp2
-        v0 += w1 * l2 - w2 * l1
-        v1 += w2 * l0 - w0 * l2
-        v2 += w0 * l1 - w1 * l0
-        a0, a1, a2 = c0 - X0, c1 - X1, c2 - X2
-        ws0, ws1, ws2 = bodies.omega[b, 0], bodies.omega[b, 1], bodies.omega[b, 2]
-        dv0 = bodies.vel[b, 0] + ws1 * a2 - ws2 * a1 - v0
-        dv1 = bodies.vel[b, 1] + ws2 * a0 - ws0 * a2 - v1
-        dv2 = bodies.vel[b, 2] + ws0 * a1 - ws1 * a0 - v2
-        spin_n = 0.5 * ((ws0 + w0) * n0 + (ws1 + w1) * n1 + (ws2 + w2) * n2)
-        u = overlap
-        if k_pad > 0.0:
-            u = contact_share(model, law, E_s, r, nu_s, E_x, r_x, nu_x, overlap, sc.hdamage[s, q], k_pad)
-        g0, g1, g2, f_n, h0, h1, h2, w_slip, w_visc, kn, dmg, w_plastic = respond(
-            model, law, E_s, r, nu_s, mu_s, E_x, r_x, nu_x, mu_x, m_eff, xi,
-            sc.hist[s, q, 0], sc.hist[s, q, 1], sc.hist[s, q, 2], n0, n1, n2, dv0, dv1, dv2, spin_n, u, dt,
-            sc.hdamage[s, q],
-        )  # fmt: skip
-        if k_pad > 0.0:
-            kn = step_stiffness(model, law, E_s, r, nu_s, E_x, r_x, nu_x, u, dmg, kn, k_pad)
-        sc.hist[s, q, 0] = h0
-        sc.hist[s, q, 1] = h1
-        sc.hist[s, q, 2] = h2
-        if model != LINEAR and model != SCALED:
-            sc.hdamage[s, q] = dmg
-            sc.hoverlap[s, q] = u
-            plastic += w_plastic
-            spheres.plastic[s] += w_plastic
-        slip += w_slip
-        visc += w_visc
-        sc.hactive[s, q] = 1
-        sc.hnormal[s, q, 0] = n0
-        sc.hnormal[s, q, 1] = n1
-        sc.hnormal[s, q, 2] = n2
-        spheres.force[s, 0] += g0
-        spheres.force[s, 1] += g1
-        spheres.force[s, 2] += g2
-        spheres.torque[s, 0] += a1 * g2 - a2 * g1
-        spheres.torque[s, 1] += a2 * g0 - a0 * g2
-        spheres.torque[s, 2] += a0 * g1 - a1 * g0
-        sc.c_force[ci, k, 0] = -g0
-        sc.c_force[ci, k, 1] = -g1
-        sc.c_force[ci, k, 2] = -g2
-        sc.c_torque[ci, k, 0] = -(l1 * g2 - l2 * g1)
-        sc.c_torque[ci, k, 1] = -(l2 * g0 - l0 * g2)
-        sc.c_torque[ci, k, 2] = -(l0 * g1 - l1 * g0)
-        sc.c_point[ci, k, 0] = c0
-        sc.c_point[ci, k, 1] = c1
-        sc.c_point[ci, k, 2] = c2
-        sc.c_overlap[ci, k] = overlap
-        sc.c_kn[ci, k] = kn
-        sc.c_key[ci, k] = sc.s_key[ci, a]
-        ratio = u / r  # the stability guard watches the contact, not the pad's compression
-        if ratio > worst:
-            worst = ratio
+    worst = 0.0
+    slip = 0.0
+    visc = 0.0
+    plastic = 0.0
+    for ci in range(lo, hi):
+        s = cand_sphere[ci]
+        c_sphere[ci] = s
+        r = s_radius[s]
+        x0, x1, x2 = s_pos[s, 0], s_pos[s, 1], s_pos[s, 2]
+        ms = s_mat[s]
+        E_s = mats[ms, M_E]
+        nu_s = mats[ms, M_NU]
+        mu_s = mats[ms, M_MU]
+        r_x = r if wall_like else R  # the sleeper's radius in the stiffness
+        nsel = nsel_of[ci - lo]
+        for q in range(MAXC):
+            if has_released[ci - lo, q]:
+                slip += released[ci - lo, q]
+        b = s_body[s]
+        X0, X1, X2 = b_pos[b, 0], b_pos[b, 1], b_pos[b, 2]
+        m_eff = b_mass[b]
+        k_pad = layer_stiffness(law, r)
+        for k in range(nsel):
+            a = sel_of[ci - lo, k]
+            q = slot_of[ci - lo, k]
+            n0, n1, n2 = c_normal[ci, k, 0], c_normal[ci, k, 1], c_normal[ci, k, 2]
+            overlap = R + r - s_d[ci, a]
+            lever = r - 0.5 * overlap
+            c0 = x0 + lever * n0
+            c1 = x1 + lever * n1
+            c2 = x2 + lever * n2
+            sp0, sp1, sp2 = s_p[ci, a, 0], s_p[ci, a, 1], s_p[ci, a, 2]
+            # velocity of the sleeper at c: interpolated node motion + mean spin about the lever
+            v0 = 0.0
+            v1 = 0.0
+            v2 = 0.0
+            w0 = 0.0
+            w1 = 0.0
+            w2 = 0.0
+            for e in range(3):
+                nd = s_nodes[ci, a, e]
+                c_nodes[ci, k, e] = nd
+                wt = s_w[ci, a, e]
+                c_w[ci, k, e] = wt
+                if nd >= 0:
+                    bn = node_body[nd]
+                    v0 += wt * b_vel[bn, 0]
+                    v1 += wt * b_vel[bn, 1]
+                    v2 += wt * b_vel[bn, 2]
+                    w0 += wt * b_omega[bn, 0]
+                    w1 += wt * b_omega[bn, 1]
+                    w2 += wt * b_omega[bn, 2]
+            l0, l1, l2 = c0 - sp0, c1 - sp1, c2 - sp2
+            v0 += w1 * l2 - w2 * l1
+            v1 += w2 * l0 - w0 * l2
+            v2 += w0 * l1 - w1 * l0
+            a0, a1, a2 = c0 - X0, c1 - X1, c2 - X2
+            ws0, ws1, ws2 = b_omega[b, 0], b_omega[b, 1], b_omega[b, 2]
+            dv0 = b_vel[b, 0] + ws1 * a2 - ws2 * a1 - v0
+            dv1 = b_vel[b, 1] + ws2 * a0 - ws0 * a2 - v1
+            dv2 = b_vel[b, 2] + ws0 * a1 - ws1 * a0 - v2
+            spin_n = 0.5 * ((ws0 + w0) * n0 + (ws1 + w1) * n1 + (ws2 + w2) * n2)
+            u = overlap
+            if k_pad > 0.0:
+                u = contact_share(model, law, E_s, r, nu_s, E_x, r_x, nu_x, overlap, hdamage[s, q], k_pad)
+            g0, g1, g2, f_n, h0, h1, h2, w_slip, w_visc, kn, dmg, w_plastic = respond(
+                model, law, E_s, r, nu_s, mu_s, E_x, r_x, nu_x, mu_x, m_eff, xi,
+                hist[s, q, 0], hist[s, q, 1], hist[s, q, 2], n0, n1, n2, dv0, dv1, dv2, spin_n, u, dt,
+                hdamage[s, q],
+            )  # fmt: skip
+            if k_pad > 0.0:
+                kn = step_stiffness(model, law, E_s, r, nu_s, E_x, r_x, nu_x, u, dmg, kn, k_pad)
+            hist[s, q, 0] = h0
+            hist[s, q, 1] = h1
+            hist[s, q, 2] = h2
+            if model != LINEAR and model != SCALED:
+                hdamage[s, q] = dmg
+                hoverlap[s, q] = u
+                plastic += w_plastic
+                s_plastic[s] += w_plastic
+            slip += w_slip
+            visc += w_visc
+            hactive[s, q] = 1
+            hnormal[s, q, 0] = n0
+            hnormal[s, q, 1] = n1
+            hnormal[s, q, 2] = n2
+            s_force[s, 0] += g0
+            s_force[s, 1] += g1
+            s_force[s, 2] += g2
+            s_torque[s, 0] += a1 * g2 - a2 * g1
+            s_torque[s, 1] += a2 * g0 - a0 * g2
+            s_torque[s, 2] += a0 * g1 - a1 * g0
+            c_force[ci, k, 0] = -g0
+            c_force[ci, k, 1] = -g1
+            c_force[ci, k, 2] = -g2
+            c_torque[ci, k, 0] = -(l1 * g2 - l2 * g1)
+            c_torque[ci, k, 1] = -(l2 * g0 - l0 * g2)
+            c_torque[ci, k, 2] = -(l0 * g1 - l1 * g0)
+            c_point[ci, k, 0] = c0
+            c_point[ci, k, 1] = c1
+            c_point[ci, k, 2] = c2
+            c_overlap[ci, k] = overlap
+            c_kn[ci, k] = kn
+            c_key[ci, k] = s_key[ci, a]
+            ratio = u / r  # the stability guard watches the contact, not the pad's compression
+            if ratio > worst:
+                worst = ratio
     return worst, slip, visc, plastic
 
 
 @jit
 def _candidate_block(blk, bodies, spheres, mats, sc, dt, xi, block, model, law):
-    """Contacts of candidates blk*block .. with law ``model``, ``law`` (dem.contact.law);
-    returns (their largest overlap / r, slip, viscous and plastic work) [-, J, J, J]."""
-    worst = 0.0
-    slip = 0.0
-    visc = 0.0
-    plastic = 0.0
+    """Contacts of candidates blk*block .. with law ``model``, ``law`` (dem.contact.law),
+    one step at a time over the block's candidates; returns (their largest overlap / r,
+    slip, viscous and plastic work) [-, J, J, J]."""
     R = sc.ext[X_RADIUS]
     E_x = sc.ext[X_E]
     nu_x = sc.ext[X_NU]
     mu_x = sc.ext[X_MU]
     wall_like = sc.ext[X_MODE] == WALL_LIKE
     cos_merge = sc.ext[X_COS_MERGE]
-    pos = bodies.pos
-    sel = np.empty(MAXC, np.int64)
-    taken = np.zeros(MAXC, np.int64)
-    slot_of = np.full(MAXC, -1, np.int64)
-    for ci in range(blk * block, min((blk + 1) * block, sc.n_cand[0])):
-        s = sc.cand_sphere[ci]
-        sc.c_sphere[ci] = s
-        r = spheres.radius[s]
-        x0, x1, x2 = spheres.pos[s, 0], spheres.pos[s, 1], spheres.pos[s, 2]
-        reach = R + r
-        ms = spheres.mat[s]
-        E_s = mats[ms, M_E]
-        nu_s = mats[ms, M_NU]
-        mu_s = mats[ms, M_MU]
-        r_x = r if wall_like else R  # the sleeper's radius in the stiffness
-        m = closest_features(sc, ci, pos, x0, x1, x2, reach)
-        local_minima(sc, ci, m)
-        nsel = merge_minima(sc, ci, m, pos, x0, x1, x2, R, cos_merge, sel)
-        slip = _match_slots(sc, ci, s, nsel, taken, slot_of, E_s, r, nu_s, E_x, r_x, nu_x, cos_merge, model, law, slip)
-        worst, slip, visc, plastic = _contact_forces(
-            bodies, spheres, sc, ci, s, nsel, sel, slot_of, x0, x1, x2, r, R, E_s, nu_s, mu_s, E_x, r_x, nu_x, mu_x,
-            dt, xi, model, law, worst, slip, visc, plastic,
-        )  # fmt: skip
-    return worst, slip, visc, plastic
+    lo = blk * block
+    hi = min((blk + 1) * block, sc.n_cand[0])
+    n = hi - lo
+    m_of = np.empty(n, np.int64)
+    nsel_of = np.empty(n, np.int64)
+    sel_of = np.empty((n, MAXC), np.int64)
+    slot_of = np.full((n, MAXC), -1, np.int64)
+    released = np.zeros((n, MAXC))
+    has_released = np.zeros((n, MAXC), np.bool_)
+    s_pos = spheres.pos
+    s_radius = spheres.radius
+    closest_features(lo, hi, sc.cand_sphere, s_pos, s_radius, R, sc.cand_start, sc.cand_facet, sc.facets, sc.node_body,
+                     sc.facet_links, sc.links, bodies.pos, sc.overflow, sc.s_key, sc.s_facet, sc.s_d, sc.s_p, sc.s_w,
+                     sc.s_nodes, m_of)  # fmt: skip
+    local_minima(lo, hi, m_of, sc.s_key, sc.s_facet, sc.s_keep, sc.facet_links, sc.facets)
+    merge_minima(lo, hi, m_of, sc.cand_sphere, s_pos, R, cos_merge, bodies.pos, sc.node_body, sc.facets, sc.s_keep,
+                 sc.s_d, sc.s_key, sc.s_p, sc.s_facet, sc.c_overlap, sc.c_nodes, sc.c_normal, sel_of,
+                 nsel_of)  # fmt: skip
+    _match_slots(lo, hi, sc.cand_sphere, s_radius, spheres.mat, mats, R, E_x, nu_x, wall_like, cos_merge, model, law,
+                 sc.hactive, sc.hnormal, sc.hist, sc.hoverlap, sc.hdamage, sc.c_normal, nsel_of, slot_of, released,
+                 has_released)  # fmt: skip
+    return _contact_forces(
+        lo, hi, sc.cand_sphere, s_pos, s_radius, spheres.mat, mats, R, E_x, nu_x, mu_x, wall_like, dt, xi, model, law,
+        bodies.pos, bodies.vel, bodies.omega, bodies.mass, spheres.body, spheres.force, spheres.torque,
+        spheres.plastic, sc.node_body, sc.s_d, sc.s_p, sc.s_nodes, sc.s_w, sc.s_key, sc.hist, sc.hdamage, sc.hoverlap,
+        sc.hactive, sc.hnormal, sc.c_normal, sc.c_nodes, sc.c_w, sc.c_force, sc.c_torque, sc.c_point, sc.c_overlap,
+        sc.c_kn, sc.c_key, sc.c_sphere, nsel_of, sel_of, slot_of, released, has_released,
+    )  # fmt: skip
 
 
 CAND_BLOCK = 16
