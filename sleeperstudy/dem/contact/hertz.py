@@ -24,7 +24,7 @@ over du = (h + afac) dR less the growth of the stored energy (2/5)(4/3) E* h^2.5
 
 import math
 
-from .._jit import jit
+from .._jit import inlined, jit
 from ..state import L_ALPHA_FAC, L_C1, L_C2, L_FLAT, L_SIGMA_MAX
 from . import linear
 
@@ -34,7 +34,7 @@ from . import linear
 FLOOR_OVERLAP = 0.01
 
 
-@jit
+@inlined
 def moduli(E_i, nu_i, E_j, nu_j):
     """(E*, G*) [Pa] of the pair."""
     e_star = E_i * E_j / ((1.0 - nu_i * nu_i) * E_j + (1.0 - nu_j * nu_j) * E_i)
@@ -44,7 +44,7 @@ def moduli(E_i, nu_i, E_j, nu_j):
     return e_star, g_star
 
 
-@jit
+@inlined
 def initial_radius(law, R_i, R_j):
     """R0 [m]: the equivalent radius of two spheres, or R_i against a flat partner."""
     if law[L_FLAT] != 0.0:
@@ -52,7 +52,7 @@ def initial_radius(law, R_i, R_j):
     return R_i * R_j / (R_i + R_j)
 
 
-@jit
+@inlined
 def yield_factor(law, e_star):
     """h = (pi sigma_max / 2 E*)^2 [-] (uN / R on the plastic branch), 0 without a limit."""
     sigma = law[L_SIGMA_MAX]
@@ -62,7 +62,7 @@ def yield_factor(law, e_star):
     return q * q
 
 
-@jit
+@inlined
 def normal_state(law, e_star, R0, overlap, damage):
     """(R, uN, new damage, plastic work [J]) of a contact at geometric ``overlap`` > 0 with
     ``damage`` = R - R0 before this step (CDM yield; plain Hertz: no change)."""
@@ -80,7 +80,7 @@ def normal_state(law, e_star, R0, overlap, damage):
     return R, u_n, damage, plastic
 
 
-@jit
+@inlined
 def _elastic_overlap(law, e_star, R0, overlap, damage, f_n):
     """(R, uN) from the geometric overlap, or, for a caller that keeps only forces (overlap
     = 0), from the normal force f_n = 4/3 E* sqrt(R) uN^1.5."""
@@ -95,7 +95,7 @@ def _elastic_overlap(law, e_star, R0, overlap, damage, f_n):
 # ------------------------------------------------------------------ the law interface
 
 
-@jit
+@inlined
 def stiffness(law, E_i, R_i, nu_i, E_j, R_j, nu_j, overlap, damage):
     """(kn, ks) [N/m] for the time step at ``overlap`` with ``damage``: the tangent normal
     stiffness dFn/du = 2 E* sqrt(R uN) (1.5 x the secant kn) and ks = 8 G* sqrt(R uN); at

@@ -25,7 +25,7 @@ caller zeroes it when the bodies separate, as Yade does).
 
 import numpy as np
 
-from .._jit import jit
+from .._jit import inlined, jit
 from ..state import (
     FAMILY_PAIR,
     FAMILY_SLEEPER,
@@ -110,12 +110,12 @@ def model_of(laws: np.ndarray, family: int) -> int:
     return int(laws[family, L_MODEL])
 
 
-@jit
+@inlined
 def _hertzian(model):
     return model == HERTZ_MINDLIN or model == CDM
 
 
-@jit
+@inlined
 def stiffness(model, law, E_i, R_i, nu_i, E_j, R_j, nu_j, overlap, damage):
     """(kn, ks) [N/m] of bodies i, j (E [Pa], R [m], nu [-]) at ``overlap`` [m] with
     ``damage`` [m], for the time step (the Hertzian laws: tangent kn, at a floor overlap when
@@ -133,7 +133,7 @@ def stiffness_linear(model, law, E_i, R_i, nu_i, E_j, R_j, nu_j, overlap, damage
     return linear.stiffness(law, E_i, R_i, nu_i, E_j, R_j, nu_j, overlap)
 
 
-@jit
+@inlined
 def respond(model, law, E_i, R_i, nu_i, mu_i, E_j, R_j, nu_j, mu_j, m_eff, xi,
             fs0, fs1, fs2, n0, n1, n2, dv0, dv1, dv2, spin_n, overlap, dt, damage):  # fmt: skip
     """One step of a contact in touch (overlap > 0).
@@ -152,7 +152,7 @@ def respond(model, law, E_i, R_i, nu_i, mu_i, E_j, R_j, nu_j, mu_j, m_eff, xi,
                           fs0, fs1, fs2, n0, n1, n2, dv0, dv1, dv2, spin_n, overlap, dt, damage)  # fmt: skip
 
 
-@jit
+@inlined
 def respond_linear(model, law, E_i, R_i, nu_i, mu_i, E_j, R_j, nu_j, mu_j, m_eff, xi,
                    fs0, fs1, fs2, n0, n1, n2, dv0, dv1, dv2, spin_n, overlap, dt, damage):  # fmt: skip
     """:func:`respond` for the laws without damage (``LINEAR``, ``SCALED``): what a traversal
@@ -170,7 +170,7 @@ def respond_linear(model, law, E_i, R_i, nu_i, mu_i, E_j, R_j, nu_j, mu_j, m_eff
     return f0, f1, f2, f_n, s0, s1, s2, slip, visc, kn, 0.0, 0.0
 
 
-@jit
+@inlined
 def stored_energy(model, law, E_i, R_i, nu_i, E_j, R_j, nu_j, overlap, damage, f_n, fs2):
     """(normal, shear) spring energy [J] of a contact of bodies i, j at ``overlap`` > 0 with
     ``damage`` (or, for a caller that keeps only forces, overlap = 0 and the normal force f_n
@@ -183,7 +183,7 @@ def stored_energy(model, law, E_i, R_i, nu_i, E_j, R_j, nu_j, overlap, damage, f
     return linear.stored_energy(law, kn, ks, overlap, f_n, fs2)
 
 
-@jit
+@inlined
 def released_energy(model, law, E_i, R_i, nu_i, E_j, R_j, nu_j, overlap, damage, f_n, fs2):
     """Spring energy [J] dissipated when a contact of bodies i, j opens with stored shear
     force |f_s|^2 = fs2 [N^2] (the history is dropped by the caller); its last state is
