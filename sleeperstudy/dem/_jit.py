@@ -103,8 +103,9 @@ class _UnaliasedArrays(numba.core.compiler.CompilerBase):
 
 
 def jit_unaliased(fn):
-    """Serial kernel whose array arguments are distinct, non-overlapping arrays: the caller
-    guarantees it (numba cannot check), and in return LLVM may vectorise gathers."""
+    """Serial kernel none of whose written arrays shares memory with another argument (arrays
+    that are only read may overlap): the caller guarantees it, numba cannot check it, and in
+    return LLVM may vectorise gathers."""
     return numba.njit(pipeline_class=_UnaliasedArrays, **_FLAGS)(fn)
 
 
