@@ -52,14 +52,31 @@ def check_step(worst_overlap, disp2, speed, bad, params):
     return OK
 
 
-def _totals_and_bodies(bodies, spheres, pairs, walls, mats, params, laws):
+@jit
+def _no_rows(extra, first_sphere, nblocks, block):
+    return np.zeros(nblocks + 1, np.int64)
+
+
+@jit
+def _add_nothing(r0, r1, extra, bodies, spheres, laws):
+    pass
+
+
+# what other forces the fused stage adds to a block's spheres after their totals: none in the
+# ballast scene; the coupled scene's twin (dem.advance_sleeper) adds the sleeper's reactions
+extra_rows = _no_rows
+add_extra = _add_nothing
+
+
+def _totals_and_bodies(bodies, spheres, pairs, walls, mats, params, laws, extra):
     """Sphere totals (dem.contact.sphere_totals) and integration (dem.integrate) fused per
     block of bodies: a block's sphere forces are summed, then its bodies moved while those
     forces are still in cache, in one parallel region instead of two. Every body's arithmetic
     is that of the two stages run one after the other (a sphere's wall contacts read only its
-    own body, which no other block moves). The ledger is summed in block order. Returns
-    (largest wall overlap / R, max displacement^2 since the last rebuild, max speed, any
-    non-finite)."""
+    own body, which no other block moves). The ledger is summed in block order. ``extra``:
+    forces computed earlier in the step that a block adds to its spheres after their totals
+    (``add_extra`` rows ``extra_rows``; None in the ballast scene). Returns (largest wall
+    overlap / R, max displacement^2 since the last rebuild, max speed, any non-finite)."""
     dt = params[P_DT]
     xi = params[P_XI]
     lam = params[P_DAMPING]
@@ -75,6 +92,7 @@ def _totals_and_bodies(bodies, spheres, pairs, walls, mats, params, laws):
     speed_max = 0.0
     bad = 0
     work = np.zeros((nblocks, 5))
+    rows = extra_rows(extra, first, nblocks, BLOCK)
     for q in prange(nblocks):
         c = folded(q, nblocks)
         lo = c * BLOCK
@@ -87,6 +105,8 @@ def _totals_and_bodies(bodies, spheres, pairs, walls, mats, params, laws):
             w, work[c, 0], work[c, 1], work[c, 2], work[c, 4] = sphere_block_linear(
                 first[lo], first[hi], bodies, spheres, pairs, walls, mats, dt, xi, model, law
             )
+        if rows[c + 1] > rows[c]:
+            add_extra(rows[c], rows[c + 1], extra, bodies, spheres, laws)
         d2, sp, nf, work[c, 3] = integrate_block_batched(lo, hi, bodies, spheres, dt, lam, g0, g1, g2)
         worst = max(worst, w)
         disp2_max = max(disp2_max, d2)
@@ -120,10 +140,10 @@ def advance_ballast(bodies, spheres, pairs, walls, mats, params, laws, clock, st
         move_walls_checked(spheres, walls, clock[0], params[P_SKIN])
         if parallel:
             ov = pair_forces(bodies, spheres, pairs, mats, params, laws)
-            ov_w, disp2, speed, bad = totals_and_bodies(bodies, spheres, pairs, walls, mats, params, laws)
+            ov_w, disp2, speed, bad = totals_and_bodies(bodies, spheres, pairs, walls, mats, params, laws, None)
         else:
             ov = pair_forces_serial(bodies, spheres, pairs, mats, params, laws)
-            ov_w, disp2, speed, bad = totals_and_bodies_serial(bodies, spheres, pairs, walls, mats, params, laws)
+            ov_w, disp2, speed, bad = totals_and_bodies_serial(bodies, spheres, pairs, walls, mats, params, laws, None)
         ov = max(ov, ov_w)
         clock[0] += dt
         step[0] += 1

@@ -1,23 +1,48 @@
 """Step loops with a PFM sleeper: links only (cantilever, calibration) and coupled to ballast.
 
-Each step, in order: walls move, ballast pair and sphere/wall forces (coupled loop only),
-sphere-vs-sleeper contacts (coupled only; they add to ``spheres.force/torque`` and leave the
-node reactions in ``cforce/ctorque``), link forces and node gather (``fext/text`` of every node =
-links + contact reactions + prescribed load), then the shared integrator and ``check_step``.
+Each step, in order: walls move, ballast pair forces (coupled loop only), sphere-vs-sleeper
+contacts (coupled only; they leave the node reactions in ``cforce/ctorque`` and their forces on
+the spheres for later), link forces and node gather (``fext/text`` of every node = links +
+contact reactions + prescribed load), then the ballast's fused sphere totals and integration
+(the coupled twin adds the sleeper's forces to each sphere after its totals), and
+``check_step``.
 """
 
 import math
 
-from ._jit import jit, specialised
+from . import advance
+from ._jit import dual, jit, specialised
 from .advance import check_step
+from .contact.law import _hertzian
 from .contact.pairs import pair_forces, pair_forces_serial
-from .contact.sleeper import node_displacement2, parallel_pays, sleeper_contact_forces, sleeper_contact_forces_serial
-from .contact.sphere_totals import sphere_forces, sphere_forces_serial
-from .integrate import integrate_bodies, integrate_bodies_serial, sign
+from .contact.sleeper import (
+    add_reactions,
+    node_displacement2,
+    parallel_pays,
+    reaction_rows,
+    sleeper_contact_forces,
+    sleeper_contact_forces_serial,
+)
+from .integrate import sign
 from .links import gather_range, load_signal
 from .links_batched import link_constants, link_range_batched
 from .load_table import add_table_loads, table_load_power
-from .state import DRIVEN, OK, P_DAMPING, P_DT, P_E_LOADS, P_GX, P_GY, P_GZ, P_SKIN, REBUILD, SIG_MODE, SIG_TABLE
+from .state import (
+    DRIVEN,
+    FAMILY_SLEEPER,
+    L_MODEL,
+    OK,
+    P_DAMPING,
+    P_DT,
+    P_E_LOADS,
+    P_GX,
+    P_GY,
+    P_GZ,
+    P_SKIN,
+    REBUILD,
+    SIG_MODE,
+    SIG_TABLE,
+)
 from .walls import move_walls, move_walls_checked, sum_wall_forces
 
 
@@ -189,6 +214,22 @@ def advance_sleeper_only(bodies, links, loads, cforce, ctorque, params, clock, s
 
 
 @jit
+def _add_sleeper_reactions(r0, r1, sc, bodies, spheres, laws):
+    """dem.advance's ``add_extra`` for the coupled step: the sleeper's forces on the spheres of
+    candidate rows r0 .. r1-1 (dem.contact.sleeper.add_reactions)."""
+    plastic = _hertzian(int(laws[FAMILY_SLEEPER, L_MODEL]))
+    add_reactions(r0, r1, sc.cand_sphere, sc.c_count, sc.c_force, sc.c_point, sc.c_plastic, plastic, spheres.body,
+                  bodies.pos, spheres.force, spheres.torque, spheres.plastic)  # fmt: skip
+
+
+# the ballast's fused totals and integration, adding the sleeper's reactions (computed earlier in
+# the step) to each block's spheres after their totals: the same sums as the stages in sequence
+coupled_totals_and_bodies, coupled_totals_and_bodies_serial = dual(
+    specialised(advance._totals_and_bodies, "_coupled", extra_rows=reaction_rows, add_extra=_add_sleeper_reactions)
+)
+
+
+@jit
 def coupled_steps(bodies, spheres, pairs, walls, mats, params, laws, links, loads, sc, clock, step, max_steps, t_end,
                   parallel):  # fmt: skip
     """Ballast + sleeper. ``sc`` is the SleeperContacts record (dem.contact.sleeper), ``laws``
@@ -209,19 +250,21 @@ def coupled_steps(bodies, spheres, pairs, walls, mats, params, laws, links, load
         move_walls_checked(spheres, walls, clock[0], params[P_SKIN])
         if parallel:
             ov = pair_forces(bodies, spheres, pairs, mats, params, laws)
-            ov = max(ov, sphere_forces(bodies, spheres, pairs, walls, mats, params, laws))
         else:
             ov = pair_forces_serial(bodies, spheres, pairs, mats, params, laws)
-            ov = max(ov, sphere_forces_serial(bodies, spheres, pairs, walls, mats, params, laws))
+        # the sleeper's contacts before the sphere totals, their forces on the spheres deferred
+        # to the fused stage (added there after each sphere's totals, as if in sequence)
         if parallel and parallel_pays(sc):
-            ov = max(ov, sleeper_contact_forces(bodies, spheres, mats, params, sc, laws))
+            ov = max(ov, sleeper_contact_forces(bodies, spheres, mats, params, sc, laws, True))
         else:
-            ov = max(ov, sleeper_contact_forces_serial(bodies, spheres, mats, params, sc, laws))
+            ov = max(ov, sleeper_contact_forces_serial(bodies, spheres, mats, params, sc, laws, True))
         changed += sleeper_internal(bodies, links, loads, clock[0], sc.cforce, sc.ctorque, link_cst)
         if parallel:
-            disp2, speed, bad = integrate_bodies(bodies, spheres, params)
+            ov_w, disp2, speed, bad = coupled_totals_and_bodies(bodies, spheres, pairs, walls, mats, params, laws, sc)
         else:
-            disp2, speed, bad = integrate_bodies_serial(bodies, spheres, params)
+            ov_w, disp2, speed, bad = coupled_totals_and_bodies_serial(bodies, spheres, pairs, walls, mats, params,
+                                                                       laws, sc)  # fmt: skip
+        ov = max(ov, ov_w)
         # the loads of this step over the displacement v_new dt (the ledger's load work)
         params[P_E_LOADS] += load_power(bodies, links, loads, clock[0]) * dt
         clock[0] += dt
@@ -242,8 +285,9 @@ def coupled_steps(bodies, spheres, pairs, walls, mats, params, laws, links, load
 # (as dem.advance.advance_ballast_serial: numba would compile them for the dead branch)
 coupled_steps_serial = jit(
     specialised(
-        coupled_steps.py_func, "_serial_only", pair_forces=pair_forces_serial, sphere_forces=sphere_forces_serial,
-        sleeper_contact_forces=sleeper_contact_forces_serial, integrate_bodies=integrate_bodies_serial,
+        coupled_steps.py_func, "_serial_only", pair_forces=pair_forces_serial,
+        sleeper_contact_forces=sleeper_contact_forces_serial,
+        coupled_totals_and_bodies=coupled_totals_and_bodies_serial,
     )
 )  # fmt: skip
 

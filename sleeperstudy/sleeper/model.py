@@ -128,6 +128,8 @@ def _contacts(node_body, facets, facet_links, links, ns, ext, cap, fcap) -> Slee
         c_kn=np.zeros((cap, MAXC)),
         c_key=np.zeros((cap, MAXC), np.int64),
         c_sphere=np.zeros(cap, np.int64),
+        c_count=np.zeros(cap, np.int64),
+        c_plastic=np.zeros((cap, MAXC)),
         n_eval=np.zeros(1, np.int64),
         s_key=np.zeros((cap, MAXF), np.int64),
         s_facet=np.zeros((cap, MAXF), np.int64),

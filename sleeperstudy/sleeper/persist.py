@@ -33,9 +33,12 @@ def model_to_extra(model: SleeperModel) -> dict:
 
 
 def _contact_defaults(group: dict) -> dict:
-    """Files written before the contact damage: every slot undamaged (its overlap unknown, 0)."""
+    """Files written before the contact damage: every slot undamaged (its overlap unknown, 0);
+    before the deferred reactions: their per-step scratch (c_count, c_plastic) empty."""
     shape = np.asarray(group["hactive"]).shape
-    return {"hdamage": np.zeros(shape), "hoverlap": np.zeros(shape)}
+    rows = np.asarray(group["c_overlap"]).shape
+    return {"hdamage": np.zeros(shape), "hoverlap": np.zeros(shape), "c_count": np.zeros(rows[0], np.int64),
+            "c_plastic": np.zeros(rows)}  # fmt: skip
 
 
 def model_from_extra(extra: dict) -> SleeperModel:

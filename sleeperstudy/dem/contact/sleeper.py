@@ -98,6 +98,8 @@ SleeperContacts = namedtuple(
         "c_kn",  # (cap, MAXC) [N/m] normal stiffness
         "c_key",  # (cap, MAXC) int64 feature key (type + 4 id)
         "c_sphere",  # (cap,) int64 sphere of each row at the last evaluation
+        "c_count",  # (cap,) int64 contacts of each row this step (rows 0 .. c_count - 1 of c_*)
+        "c_plastic",  # (cap, MAXC) [J] plastic work of each contact this step (Hertzian laws)
         "n_eval",  # (1,) int64 rows filled at the last evaluation (candidates may change after)
         "s_key",  # (cap, MAXF) int64 scratch: feature of each overlapping facet
         "s_facet",  # (cap, MAXF) int64 scratch
@@ -180,13 +182,15 @@ def _match_slots(lo, hi, cand_sphere, s_radius, s_mat, mats, R, E_x, nu_x, wall_
 def _contact_forces(lo, hi, cand_sphere, s_pos, s_radius, s_mat, mats, R, E_x, nu_x, mu_x, wall_like, dt, xi, model,
                     law, b_pos, b_vel, b_omega, b_mass, s_body, s_force, s_torque, s_plastic, node_body, s_d, s_p,
                     s_nodes, s_w, s_key, hist, hdamage, hoverlap, hactive, hnormal, c_normal, c_nodes, c_w, c_force,
-                    c_torque, c_point, c_overlap, c_kn, c_key, c_sphere, nsel_of, sel_of, slot_of, released,
-                    has_released):  # fmt: skip
+                    c_torque, c_point, c_overlap, c_kn, c_key, c_sphere, c_count, c_plastic, nsel_of, sel_of,
+                    slot_of, released, has_released, deferred):  # fmt: skip
     """Step 5, for candidates lo .. hi-1 (sphere s each): the law's force for each selected
     contact in its slot, added to the sphere; the reaction, its moment about the skeleton
     point, the nodes and weights that share them, the point, overlap and kn go to the c_* rows.
     Returns (largest overlap / r, slip work incl. the springs released in step 4, viscous
     work, plastic work), each summed candidate by candidate as one pass of steps 4 and 5 would.
+    ``deferred``: leave the spheres' force, torque and plastic work alone; the coupled step adds
+    them after the sphere totals (:func:`add_reactions`, in the same order).
     With an under-sleeper pad (law[L_LAYER] > 0) the law runs at the contact's share of the
     overlap (dem.contact.layer) and kn is the series stiffness; the force, and so the node
     shares, are the law's; the largest overlap / r is that of the contact's share.
@@ -216,6 +220,7 @@ def _contact_forces(lo, hi, cand_sphere, s_pos, s_radius, s_mat, mats, R, E_x, n
         X0, X1, X2 = b_pos[b, 0], b_pos[b, 1], b_pos[b, 2]
         m_eff = b_mass[b]
         k_pad = layer_stiffness(law, r)
+        c_count[ci] = nsel
         for k in range(nsel):
             a = sel_of[ci - lo, k]
             q = slot_of[ci - lo, k]
@@ -269,23 +274,27 @@ def _contact_forces(lo, hi, cand_sphere, s_pos, s_radius, s_mat, mats, R, E_x, n
             hist[s, q, 0] = h0
             hist[s, q, 1] = h1
             hist[s, q, 2] = h2
-            if model != LINEAR and model != SCALED:
+            damaging = model != LINEAR and model != SCALED
+            if damaging:
                 hdamage[s, q] = dmg
                 hoverlap[s, q] = u
                 plastic += w_plastic
-                s_plastic[s] += w_plastic
+                if not deferred:
+                    s_plastic[s] += w_plastic
+            c_plastic[ci, k] = w_plastic if damaging else 0.0
             slip += w_slip
             visc += w_visc
             hactive[s, q] = 1
             hnormal[s, q, 0] = n0
             hnormal[s, q, 1] = n1
             hnormal[s, q, 2] = n2
-            s_force[s, 0] += g0
-            s_force[s, 1] += g1
-            s_force[s, 2] += g2
-            s_torque[s, 0] += a1 * g2 - a2 * g1
-            s_torque[s, 1] += a2 * g0 - a0 * g2
-            s_torque[s, 2] += a0 * g1 - a1 * g0
+            if not deferred:
+                s_force[s, 0] += g0
+                s_force[s, 1] += g1
+                s_force[s, 2] += g2
+                s_torque[s, 0] += a1 * g2 - a2 * g1
+                s_torque[s, 1] += a2 * g0 - a0 * g2
+                s_torque[s, 2] += a0 * g1 - a1 * g0
             c_force[ci, k, 0] = -g0
             c_force[ci, k, 1] = -g1
             c_force[ci, k, 2] = -g2
@@ -305,7 +314,7 @@ def _contact_forces(lo, hi, cand_sphere, s_pos, s_radius, s_mat, mats, R, E_x, n
 
 
 @jit
-def _candidate_block(blk, bodies, spheres, mats, sc, dt, xi, block, model, law):
+def _candidate_block(blk, bodies, spheres, mats, sc, dt, xi, block, model, law, deferred):
     """Contacts of candidates blk*block .. with law ``model``, ``law`` (dem.contact.law),
     one step at a time over the block's candidates; returns (their largest overlap / r,
     slip, viscous and plastic work) [-, J, J, J]."""
@@ -341,7 +350,8 @@ def _candidate_block(blk, bodies, spheres, mats, sc, dt, xi, block, model, law):
         bodies.pos, bodies.vel, bodies.omega, bodies.mass, spheres.body, spheres.force, spheres.torque,
         spheres.plastic, sc.node_body, sc.s_d, sc.s_p, sc.s_nodes, sc.s_w, sc.s_key, sc.hist, sc.hdamage, sc.hoverlap,
         sc.hactive, sc.hnormal, sc.c_normal, sc.c_nodes, sc.c_w, sc.c_force, sc.c_torque, sc.c_point, sc.c_overlap,
-        sc.c_kn, sc.c_key, sc.c_sphere, nsel_of, sel_of, slot_of, released, has_released,
+        sc.c_kn, sc.c_key, sc.c_sphere, sc.c_count, sc.c_plastic, nsel_of, sel_of, slot_of, released, has_released,
+        deferred,
     )  # fmt: skip
 
 
@@ -382,10 +392,11 @@ def _scatter(sc):
     return count
 
 
-def _sleeper_contact_forces(bodies, spheres, mats, params, sc, laws):
+def _sleeper_contact_forces(bodies, spheres, mats, params, sc, laws, deferred):
     """All sphere-sleeper contacts of this step with the law of row FAMILY_SLEEPER of
-    ``laws`` (Scene.laws); adds to spheres.force/torque (call after sphere_forces), fills
-    sc.cforce/ctorque/count, adds the contacts' dissipation to the ledger (block order).
+    ``laws`` (Scene.laws); adds to spheres.force/torque/plastic (call after sphere_forces), or
+    with ``deferred`` leaves that to :func:`add_reactions`; fills sc.cforce/ctorque/count, adds
+    the contacts' dissipation to the ledger (block order).
     Returns the largest overlap / r. Callers pick the parallel twin only for more than
     SERIAL_CANDIDATES candidates (:func:`parallel_pays`)."""
     dt = params[P_DT]
@@ -397,7 +408,7 @@ def _sleeper_contact_forces(bodies, spheres, mats, params, sc, laws):
     work = np.zeros((nblk, 3))
     for blk in prange(nblk):
         w, work[blk, 0], work[blk, 1], work[blk, 2] = _candidate_block(
-            blk, bodies, spheres, mats, sc, dt, xi, CAND_BLOCK, model, law
+            blk, bodies, spheres, mats, sc, dt, xi, CAND_BLOCK, model, law, deferred
         )
         worst = max(worst, w)
     for blk in range(nblk):
@@ -414,8 +425,45 @@ sleeper_contact_forces, sleeper_contact_forces_serial = dual(_sleeper_contact_fo
 def sleeper_contacts(bodies, spheres, mats, params, laws, sc):
     """:func:`sleeper_contact_forces` called from Python; ``laws`` is Scene.laws (the law of each pair family)."""
     if numba.get_num_threads() > 1 and parallel_pays(sc):
-        return sleeper_contact_forces(bodies, spheres, mats, params, sc, laws)
-    return sleeper_contact_forces_serial(bodies, spheres, mats, params, sc, laws)
+        return sleeper_contact_forces(bodies, spheres, mats, params, sc, laws, False)
+    return sleeper_contact_forces_serial(bodies, spheres, mats, params, sc, laws, False)
+
+
+@jit
+def reaction_rows(sc, first_sphere, nblocks, block):
+    """Row range of the candidates in each block of ``block`` bodies: block c's spheres
+    first_sphere[c * block] .. have rows out[c] .. out[c + 1] - 1 (candidates are in increasing
+    sphere order)."""
+    n = sc.n_cand[0]
+    nb = first_sphere.shape[0] - 1
+    out = np.empty(nblocks + 1, np.int64)
+    for c in range(nblocks + 1):
+        out[c] = np.searchsorted(sc.cand_sphere[:n], first_sphere[min(nb, c * block)])
+    return out
+
+
+@jit
+def add_reactions(r0, r1, cand_sphere, c_count, c_force, c_point, c_plastic, plastic, s_body, b_pos, s_force, s_torque,
+                  s_plastic):  # fmt: skip
+    """The sleeper's forces on the spheres of candidate rows r0 .. r1-1, after their totals:
+    what :func:`_contact_forces` adds when not deferred, operation for operation (the force is
+    minus the sleeper's, its lever the contact point less the body's centre); ``plastic``:
+    the sleeper's law is Hertzian."""
+    for ci in range(r0, r1):
+        s = cand_sphere[ci]
+        b = s_body[s]
+        X0, X1, X2 = b_pos[b, 0], b_pos[b, 1], b_pos[b, 2]
+        for k in range(c_count[ci]):
+            g0, g1, g2 = -c_force[ci, k, 0], -c_force[ci, k, 1], -c_force[ci, k, 2]
+            a0, a1, a2 = c_point[ci, k, 0] - X0, c_point[ci, k, 1] - X1, c_point[ci, k, 2] - X2
+            if plastic:
+                s_plastic[s] += c_plastic[ci, k]
+            s_force[s, 0] += g0
+            s_force[s, 1] += g1
+            s_force[s, 2] += g2
+            s_torque[s, 0] += a1 * g2 - a2 * g1
+            s_torque[s, 1] += a2 * g0 - a0 * g2
+            s_torque[s, 2] += a0 * g1 - a1 * g0
 
 
 @jit
