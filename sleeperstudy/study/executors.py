@@ -22,6 +22,7 @@ from typing import Any
 
 from ..errors import SleeperstudyError
 from .graph import RunGraph, RunNode
+from .loans import ThreadLoans
 from .progress import NullReporter, Reporter
 from .store import RunStore
 from .worker import PhaseRunners, RunFailed, UpstreamNotDone, execute_node
@@ -204,14 +205,19 @@ def run_local(
     running: dict[Future, tuple[RunNode, int]] = {}
     pending = list(todo)
     pool = new_pool()
+    loans = ThreadLoans(store, reporter)
 
     def submit(node: RunNode, t: int) -> Future:
-        return pool.submit(execute_node, node.payload(), root, runners, t, if_busy=if_busy)  # the current pool
+        loans.started(node.key, t)
+        return pool.submit(execute_node, node.payload(), root, runners, t, if_busy=if_busy,
+                           loan_file=loans.path(node.key))  # the current pool  # fmt: skip
 
     try:
         while pending or running:
-            free_cores = cores - sum(t for _, t in running.values())
             startable = [n for n in pending if ready(n)]
+            if startable and len(running) < workers:
+                loans.reclaim()  # a run can start: the cores lent out come back first
+            free_cores = cores - loans.in_use()
             slots = min(workers - len(running), len(startable), free_cores)
             for node in startable[: max(slots, 0)]:
                 t = threads or max(1, free_cores // slots)
@@ -225,11 +231,14 @@ def run_local(
                     running[submit(node, t)] = (node, t)
             if not running:
                 break  # the rest is blocked
+            if not [n for n in pending if ready(n)] or len(running) == workers:
+                loans.lend(cores - loans.in_use())  # nothing can start: idle cores to a running run
             done, _ = wait(list(running), timeout=0.5, return_when=FIRST_COMPLETED)
             reporter.tick([n.key for n, _ in running.values()])
             broken = False
             for fut in done:
                 node, _ = running.pop(fut)
+                loans.ended(node.key)
                 err = fut.exception()
                 if err is None:
                     _record(graph, node.key, fut.result(), outcome, reporter)
@@ -254,6 +263,7 @@ def run_local(
         raise
     finally:
         pool.shutdown(wait=True)
+        loans.close()
         reporter.close()
     return outcome
 

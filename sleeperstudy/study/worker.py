@@ -15,6 +15,7 @@ from typing import Any
 
 from ..errors import SleeperstudyError
 from .graph import node_from_payload
+from .loans import FollowLoan
 from .lock import RunBusy
 from .store import RunStore, one_line
 
@@ -65,6 +66,7 @@ def execute_node(
     threads: int | None = None,
     *upstream: Any,
     if_busy: str = "skip",
+    loan_file: str | None = None,
 ) -> dict[str, Any]:
     """Run one node unless it is done; resume it if interrupted (the phase function resumes itself).
 
@@ -82,6 +84,9 @@ def execute_node(
         Results of upstream tasks; ignored, they only order the tasks (Dask).
     if_busy : str
         Another process writes the run: ``skip`` (state ``busy``) or ``wait`` for it.
+    loan_file : str, optional
+        File with the thread count the local pool lends the run now (sleeperstudy.study.loans),
+        followed at the run's progress ticks.
 
     Returns
     -------
@@ -107,6 +112,8 @@ def execute_node(
 
     def call(folder: Path, progress) -> dict | None:
         called.append(True)
+        if loan_file is not None and real:
+            progress = FollowLoan(progress, loan_file)
         func = runners[node.phase]
         if node.parent is None:
             return func(config, folder, progress=progress)
