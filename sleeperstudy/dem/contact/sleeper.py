@@ -189,8 +189,8 @@ def _contact_forces(lo, hi, cand_sphere, s_pos, s_radius, s_mat, mats, R, E_x, n
     point, the nodes and weights that share them, the point, overlap and kn go to the c_* rows.
     Returns (largest overlap / r, slip work incl. the springs released in step 4, viscous
     work, plastic work), each summed candidate by candidate as one pass of steps 4 and 5 would.
-    ``deferred``: leave the spheres' force, torque and plastic work alone; the coupled step adds
-    them after the sphere totals (:func:`add_reactions`, in the same order).
+    The forces on the spheres are added at the end (:func:`add_reactions`), or with
+    ``deferred`` left to the coupled step, which adds them after the sphere totals.
     With an under-sleeper pad (law[L_LAYER] > 0) the law runs at the contact's share of the
     overlap (dem.contact.layer) and kn is the series stiffness; the force, and so the node
     shares, are the law's; the largest overlap / r is that of the contact's share.
@@ -202,6 +202,7 @@ def _contact_forces(lo, hi, cand_sphere, s_pos, s_radius, s_mat, mats, R, E_x, n
     slip = 0.0
     visc = 0.0
     plastic = 0.0
+    damaging = model != LINEAR and model != SCALED
     for ci in range(lo, hi):
         s = cand_sphere[ci]
         c_sphere[ci] = s
@@ -274,13 +275,10 @@ def _contact_forces(lo, hi, cand_sphere, s_pos, s_radius, s_mat, mats, R, E_x, n
             hist[s, q, 0] = h0
             hist[s, q, 1] = h1
             hist[s, q, 2] = h2
-            damaging = model != LINEAR and model != SCALED
             if damaging:
                 hdamage[s, q] = dmg
                 hoverlap[s, q] = u
                 plastic += w_plastic
-                if not deferred:
-                    s_plastic[s] += w_plastic
             c_plastic[ci, k] = w_plastic if damaging else 0.0
             slip += w_slip
             visc += w_visc
@@ -288,13 +286,6 @@ def _contact_forces(lo, hi, cand_sphere, s_pos, s_radius, s_mat, mats, R, E_x, n
             hnormal[s, q, 0] = n0
             hnormal[s, q, 1] = n1
             hnormal[s, q, 2] = n2
-            if not deferred:
-                s_force[s, 0] += g0
-                s_force[s, 1] += g1
-                s_force[s, 2] += g2
-                s_torque[s, 0] += a1 * g2 - a2 * g1
-                s_torque[s, 1] += a2 * g0 - a0 * g2
-                s_torque[s, 2] += a0 * g1 - a1 * g0
             c_force[ci, k, 0] = -g0
             c_force[ci, k, 1] = -g1
             c_force[ci, k, 2] = -g2
@@ -310,6 +301,9 @@ def _contact_forces(lo, hi, cand_sphere, s_pos, s_radius, s_mat, mats, R, E_x, n
             ratio = u / r  # the stability guard watches the contact, not the pad's compression
             if ratio > worst:
                 worst = ratio
+    if not deferred:
+        add_reactions(lo, hi, cand_sphere, c_count, c_force, c_point, c_plastic, damaging, s_body, b_pos, s_force,
+                      s_torque, s_plastic)  # fmt: skip
     return worst, slip, visc, plastic
 
 
