@@ -175,3 +175,26 @@ def test_contacts_are_counted_three_ways_consistently(store):
     assert stones[is_max].mean() > stones[~is_max].mean()
     assert summary["contact_stones_at_max"] == pytest.approx(stones[is_max].mean())
     assert summary["contacts_loaded_at_min"] == pytest.approx(loaded[~is_max].mean())
+
+
+def test_peak_forces_sum_the_contacts_three_ways_at_the_next_peak(store):
+    from sleeperstudy.tools.peak_forces import at_next_peak, next_peak
+
+    _, runs = store
+    cfg, _summary, run_dir = runs[8e3]
+    f = cfg.loading.frequency
+    assert next_peak(0.0, f, 0.0) == (0.5 / f, 1)
+    assert next_peak(0.5 / f, f, 0.0) == (0.5 / f, 1)  # on a peak: that peak
+    assert next_peak(0.5 / f + 1e-9, f, 0.0)[1] == 2
+    before = {p.name: p.read_bytes() for p in run_dir.iterdir() if p.is_file()}
+    out = at_next_peak(run_dir)
+    assert {p.name: p.read_bytes() for p in run_dir.iterdir() if p.is_file()} == before  # run untouched
+    assert out["cycle"] == cfg.loading.cycles + 1  # the finished run ends at a minimum
+    # the applied load as the load phase records it at its peaks: both railheads and the weight
+    r = read_results(run_dir)
+    # (the sample instants meet the peak to within half a step: 1e-6)
+    assert out["applied"] == pytest.approx(r["force_applied"][r["sample_is_max"] == 1][-1], rel=1e-6)
+    assert abs(out["fz_over_applied"] - 1.0) < 0.02  # equilibrium at the peak, as the load phase checks
+    # |F| >= |F_n| and |F| >= F_z contact by contact, and friction is mobilised at the peak
+    assert out["sum_abs_f"] > out["sum_abs_fn"] and out["sum_abs_f"] > out["sum_fz"]
+    assert out["contacts"] > 0

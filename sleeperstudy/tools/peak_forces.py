@@ -1,0 +1,86 @@
+"""The sleeper-ballast force sums at a load peak, three ways (thesis sec. 4.1.3 reports the sum of
+the contact forces at peak load 4.06 % above the applied load).
+
+``python -m sleeperstudy.tools.peak_forces RUN_DIR [--threads N]``: a copy of a cyclic load's
+last checkpoint (``resume.h5``, or ``checkpoint.h5`` of a finished run) is stepped to the next
+peak of its load signal; then it prints, as JSON, the applied load (both railheads and the
+sleeper's weight) and the contacts' sum of F_z, of |F_n| and of |F|. The run itself is not
+touched; being deterministic, it passes through the same state.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import shutil
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from ..dem._jit import set_threads
+from ..dem.links import load_signal
+from ..dem.state import P_GZ, SIG_FREQ, SIG_T0
+from ..io.checkpoint import load_checkpoint
+from ..sleeper.model import SleeperModel, run_coupled
+from ..sleeper.persist import model_from_extra
+
+
+def next_peak(t: float, freq: float, t0: float) -> tuple[float, int]:
+    """Time of the first peak of ``F_min + F_a (1 - cos(2 pi f (t - t0)))`` at or after ``t``,
+    and its cycle number (1 for the first peak)."""
+    k = max(0, math.ceil((t - t0) * freq - 0.5))
+    return t0 + (k + 0.5) / freq, k + 1
+
+
+def force_sums(scene, model: SleeperModel) -> dict:
+    """Applied load and the contacts' force sums now [N]; F is the force on the sleeper."""
+    tab = model.contact_table()
+    force, normal = tab["force"], tab["normal"]
+    weight = -float(scene.bodies.mass[model.node_body].sum()) * scene.params[P_GZ]
+    rails = sum(load_signal(scene.clock[0], model.loads.signal) * f for f in model.loads.factor)
+    applied = float(rails) + weight
+    sum_fz = float(force[:, 2].sum())
+    sum_abs = float(np.linalg.norm(force, axis=1).sum())
+    return dict(
+        time=float(scene.clock[0]),
+        contacts=int(force.shape[0]),
+        applied=applied,
+        sum_fz=sum_fz,
+        sum_abs_fn=float(np.abs(np.einsum("ij,ij->i", force, normal)).sum()),
+        sum_abs_f=sum_abs,
+        abs_f_over_applied=sum_abs / applied if applied > 0 else math.nan,
+        fz_over_applied=sum_fz / applied if applied > 0 else math.nan,
+    )
+
+
+def at_next_peak(run_dir: Path) -> dict:
+    """:func:`force_sums` at the next load peak of a copy of the run's last checkpoint."""
+    run_dir = Path(run_dir)
+    source = next((run_dir / f for f in ("resume.h5", "checkpoint.h5") if (run_dir / f).exists()), None)
+    if source is None:
+        raise FileNotFoundError(f"{run_dir}: no resume.h5 or checkpoint.h5")
+    with tempfile.TemporaryDirectory() as tmp:
+        copy = Path(tmp) / source.name
+        shutil.copy(source, copy)  # the run may rewrite its checkpoint meanwhile
+        scene, meta = load_checkpoint(copy)
+    model = model_from_extra(meta["extra"])
+    sig = model.loads.signal
+    t_peak, cycle = next_peak(float(scene.clock[0]), float(sig[SIG_FREQ]), float(sig[SIG_T0]))
+    if t_peak > scene.clock[0]:
+        run_coupled(scene, model, duration=t_peak - float(scene.clock[0]))
+    return dict(run=run_dir.name, cycle=cycle, **force_sums(scene, model))
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("run_dir", type=Path)
+    parser.add_argument("--threads", type=int, default=None)
+    args = parser.parse_args(argv)
+    set_threads(args.threads)
+    print(json.dumps(at_next_peak(args.run_dir)))
+
+
+if __name__ == "__main__":
+    main()
