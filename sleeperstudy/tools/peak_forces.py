@@ -1,11 +1,13 @@
-"""The sleeper-ballast force sums at a load peak, three ways (thesis sec. 4.1.3 reports the sum of
-the contact forces at peak load 4.06 % above the applied load).
+"""The sleeper-ballast forces at a load peak: their sums three ways (thesis sec. 4.1.3 reports the
+sum of the contact forces at peak load 4.06 % above the applied load) and the contact pressure
+in several bin counts (thesis conclusion 4: highest below the railheads?).
 
-``python -m sleeperstudy.tools.peak_forces RUN_DIR [--threads N]``: a copy of a cyclic load's
-last checkpoint (``resume.h5``, or ``checkpoint.h5`` of a finished run) is stepped to the next
-peak of its load signal; then it prints, as JSON, the applied load (both railheads and the
-sleeper's weight) and the contacts' sum of F_z, of |F_n| and of |F|. The run itself is not
-touched; being deterministic, it passes through the same state.
+``python -m sleeperstudy.tools.peak_forces RUN_DIR [--bins 10,20,26] [--threads N]``: a copy of
+a cyclic load's last checkpoint (``resume.h5``, or ``checkpoint.h5`` of a finished run) is
+stepped to the next peak of its load signal; then it prints, as JSON, the applied load (both
+railheads and the sleeper's weight), the contacts' sum of F_z, of |F_n| and of |F|, and per bin
+count the pressure profile, the bins holding the rail seats and the bin of the peak. The run
+itself is not touched; being deterministic, it passes through the same state.
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..config.models import RunConfig, seat_x
 from ..dem._jit import set_threads
 from ..dem.links import load_signal
 from ..dem.state import P_GZ, SIG_FREQ, SIG_T0
@@ -55,7 +58,30 @@ def force_sums(scene, model: SleeperModel) -> dict:
     )
 
 
-def at_next_peak(run_dir: Path) -> dict:
+def pressure_bins(model: SleeperModel, cfg: RunConfig, bins: int) -> dict:
+    """The contacts' F_z summed in ``bins`` equal bins along the sleeper over bin area [Pa]
+    (as the load phase's ``pressure``), the bins of the rail seats and of the peak."""
+    tab = model.contact_table()
+    half = 0.5 * cfg.sleeper.length
+    edges = np.linspace(-half, half, bins + 1)
+    sums = np.zeros(bins)
+    if tab["force"].size:
+        idx = np.clip(np.searchsorted(edges, tab["point"][:, 0], side="right") - 1, 0, bins - 1)
+        np.add.at(sums, idx, tab["force"][:, 2])
+    pressure = sums / ((cfg.sleeper.length / bins) * cfg.sleeper.width)
+    seats = [int(np.clip(np.searchsorted(edges, x, side="right") - 1, 0, bins - 1)) for x in seat_x(cfg)]
+    peak = int(np.argmax(pressure))
+    return dict(
+        pressure=[float(v) for v in pressure],
+        seat_bins=seats,
+        seat_pressure=[float(pressure[k]) for k in seats],
+        peak_bin=peak,
+        peak_pressure=float(pressure[peak]),
+        peak_at_a_seat=peak in seats,
+    )
+
+
+def at_next_peak(run_dir: Path, bins: tuple[int, ...] = (10, 20, 26)) -> dict:
     """:func:`force_sums` at the next load peak of a copy of the run's last checkpoint."""
     run_dir = Path(run_dir)
     source = next((run_dir / f for f in ("resume.h5", "checkpoint.h5") if (run_dir / f).exists()), None)
@@ -70,16 +96,26 @@ def at_next_peak(run_dir: Path) -> dict:
     t_peak, cycle = next_peak(float(scene.clock[0]), float(sig[SIG_FREQ]), float(sig[SIG_T0]))
     if t_peak > scene.clock[0]:
         run_coupled(scene, model, duration=t_peak - float(scene.clock[0]))
-    return dict(run=run_dir.name, cycle=cycle, **force_sums(scene, model))
+    cfg = RunConfig.model_validate_json(meta["config_json"])
+    out = dict(run=run_dir.name, cycle=cycle, **force_sums(scene, model))
+    out["bins"] = {str(n): pressure_bins(model, cfg, n) for n in bins}
+    return out
 
 
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("run_dir", type=Path)
+    parser.add_argument("--bins", default="10,20,26", help="bin counts along the sleeper, comma-separated")
     parser.add_argument("--threads", type=int, default=None)
     args = parser.parse_args(argv)
+    try:
+        bins = tuple(int(b) for b in args.bins.split(","))
+    except ValueError:
+        parser.error(f"--bins: {args.bins!r} -- allowed: positive integers separated by commas")
+    if not bins or min(bins) < 1:
+        parser.error(f"--bins: {args.bins!r} -- allowed: positive integers separated by commas")
     set_threads(args.threads)
-    print(json.dumps(at_next_peak(args.run_dir)))
+    print(json.dumps(at_next_peak(args.run_dir, bins)))
 
 
 if __name__ == "__main__":

@@ -198,3 +198,9 @@ def test_peak_forces_sum_the_contacts_three_ways_at_the_next_peak(store):
     # |F| >= |F_n| and |F| >= F_z contact by contact, and friction is mobilised at the peak
     assert out["sum_abs_f"] > out["sum_abs_fn"] and out["sum_abs_f"] > out["sum_fz"]
     assert out["contacts"] > 0
+    # every bin count shares out the same F_z: pressure x bin area sums to it
+    area = cfg.sleeper.length * cfg.sleeper.width
+    for n, b in out["bins"].items():
+        assert len(b["pressure"]) == int(n) and len(b["seat_bins"]) == 2
+        assert sum(b["pressure"]) * area / int(n) == pytest.approx(out["sum_fz"], rel=1e-12)
+        assert b["peak_pressure"] == max(b["pressure"])
