@@ -52,9 +52,11 @@ def _law_pass(k0, nc, slot, row, pj, pos, radius, sbody, smat, fs, bpos, bvel, b
     dem.contact.pairs._pair_block's contact branch, operation for operation. Every input is
     read where it lies (LLVM vectorises the gathers: no argument shares memory with ``out``)."""
     for c in range(nc):
-        p = slot[k0 + c]
-        i = row[k0 + c]
-        j = pj[p]
+        # unsigned indices: numba wraps a signed index round (negative from the end) with a
+        # compare and add per access, in SIMD code too (docs/architecture.md, "Unsigned indices")
+        p = np.uint64(slot[k0 + c])
+        i = np.uint64(row[k0 + c])
+        j = np.uint64(pj[p])
         d0 = pos[j, 0] - pos[i, 0]
         d1 = pos[j, 1] - pos[i, 1]
         d2 = pos[j, 2] - pos[i, 2]
@@ -67,10 +69,10 @@ def _law_pass(k0, nc, slot, row, pj, pos, radius, sbody, smat, fs, bpos, bvel, b
         c0 = pos[i, 0] + lever * n0
         c1 = pos[i, 1] + lever * n1
         c2 = pos[i, 2] + lever * n2
-        bi = sbody[i]
-        bj = sbody[j]
-        mi = smat[i]
-        mj = smat[j]
+        bi = np.uint64(sbody[i])
+        bj = np.uint64(sbody[j])
+        mi = np.uint64(smat[i])
+        mj = np.uint64(smat[j])
         ma = bmass[bi]
         mb = bmass[bj]
         m_eff = ma * mb / (ma + mb)
@@ -155,8 +157,9 @@ def pair_block_batched(lo, hi, bodies, spheres, pairs, mats, dt, xi, model, law)
     for i in range(lo, hi):
         r_i = radius[i]
         xi0, xi1, xi2 = pos[i, 0], pos[i, 1], pos[i, 2]
-        for p in range(start[i], start[i + 1]):
-            j = pj[p]
+        for p_ in range(start[i], start[i + 1]):
+            p = np.uint64(p_)  # unsigned: no wraparound code per access (see _law_pass)
+            j = np.uint64(pj[p])
             d0 = pos[j, 0] - xi0
             d1 = pos[j, 1] - xi1
             d2 = pos[j, 2] - xi2

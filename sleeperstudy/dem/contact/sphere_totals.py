@@ -54,7 +54,7 @@ def _gather_pairs(s, X0, X1, X2, start, tstart, tpair, pforce, ppoint):
             # no test for contact: a listed pair out of contact holds a zero force (set when
             # it opens), and summing its zeros is cheaper than a branch that is taken half
             # the time at random
-            p = q if side == 0 else tpair[q]
+            p = np.uint64(q) if side == 0 else np.uint64(tpair[q])  # unsigned: no wraparound code
             g0 = sign * pforce[p, 0]
             g1 = sign * pforce[p, 1]
             g2 = sign * pforce[p, 2]
@@ -211,7 +211,7 @@ def sphere_block(lo, hi, bodies, spheres, pairs, walls, mats, dt, xi, model, law
     wall_work = 0.0
     plastic = 0.0
     for s in range(lo, hi):
-        b = sbody[s]
+        b = np.uint64(sbody[s])
         X0, X1, X2 = bpos[b, 0], bpos[b, 1], bpos[b, 2]
         f0, f1, f2, t0, t1, t2 = _gather_pairs(s, X0, X1, X2, start, tstart, tpair, pforce, ppoint)
         # walls
