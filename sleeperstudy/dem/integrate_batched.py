@@ -96,7 +96,7 @@ def _rotate_batch(n, buf, slot, lo, quat, angmom, omega, power, dt, lam):
     torque's power of body b into power[b - lo]."""
     _rotor_pass(n, buf, dt, lam)
     for k in range(n):
-        b = slot[k]
+        b = np.uint64(slot[k])
         for c in range(4):
             quat[b, c] = buf[(S_Q0 + c) * CHUNK + k]
         for c in range(3):
@@ -142,7 +142,8 @@ def integrate_block_batched(lo, hi, bodies, spheres, dt, lam, g0, g1, g2):
         T0 = text[b, 0]
         T1 = text[b, 1]
         T2 = text[b, 2]
-        for s in range(first[b], first[b + 1]):
+        for s_ in range(first[b], first[b + 1]):
+            s = np.uint64(s_)  # unsigned: no wraparound code per access (dem.contact.pairs_batched)
             F0 += sforce[s, 0]
             F1 += sforce[s, 1]
             F2 += sforce[s, 2]
@@ -204,7 +205,8 @@ def integrate_block_batched(lo, hi, bodies, spheres, dt, lam, g0, g1, g2):
             speed_max = sp
         X0, X1, X2 = pos[b, 0], pos[b, 1], pos[b, 2]
         q0, q1, q2, q3 = quat[b, 0], quat[b, 1], quat[b, 2], quat[b, 3]
-        for s in range(first[b], first[b + 1]):
+        for s_ in range(first[b], first[b + 1]):
+            s = np.uint64(s_)
             o0, o1, o2 = rotate4(q0, q1, q2, q3, offset[s, 0], offset[s, 1], offset[s, 2])
             y0 = X0 + o0
             y1 = X1 + o1
