@@ -24,7 +24,7 @@ import numpy as np
 from ..config.models import RunConfig, seat_x
 from ..dem._jit import set_threads
 from ..dem.links import load_signal
-from ..dem.state import P_GZ, SIG_FREQ, SIG_T0
+from ..dem.state import P_GZ, SIG_CYCLIC, SIG_FREQ, SIG_MODE, SIG_T0
 from ..io.checkpoint import load_checkpoint
 from ..sleeper.model import SleeperModel, run_coupled
 from ..sleeper.persist import model_from_extra
@@ -93,6 +93,9 @@ def at_next_peak(run_dir: Path, bins: tuple[int, ...] = (10, 20, 26)) -> dict:
         scene, meta = load_checkpoint(copy)
     model = model_from_extra(meta["extra"])
     sig = model.loads.signal
+    if int(sig[SIG_MODE]) != SIG_CYCLIC:
+        mode = int(sig[SIG_MODE])
+        raise ValueError(f"{run_dir}: its load is not cyclic (signal mode {mode}); peaks need a cyclic load")
     t_peak, cycle = next_peak(float(scene.clock[0]), float(sig[SIG_FREQ]), float(sig[SIG_T0]))
     if t_peak > scene.clock[0]:
         run_coupled(scene, model, duration=t_peak - float(scene.clock[0]))
@@ -115,7 +118,11 @@ def main(argv: list[str] | None = None) -> None:
     if not bins or min(bins) < 1:
         parser.error(f"--bins: {args.bins!r} -- allowed: positive integers separated by commas")
     set_threads(args.threads)
-    print(json.dumps(at_next_peak(args.run_dir, bins)))
+    try:
+        out = at_next_peak(args.run_dir, bins)
+    except (OSError, ValueError) as err:
+        parser.exit(2, f"error: {err}\n")
+    print(json.dumps(out))
 
 
 if __name__ == "__main__":

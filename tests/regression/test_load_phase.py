@@ -180,8 +180,10 @@ def test_contacts_are_counted_three_ways_consistently(store):
 def test_peak_forces_sum_the_contacts_three_ways_at_the_next_peak(store):
     from sleeperstudy.tools.peak_forces import at_next_peak, next_peak
 
-    _, runs = store
+    root, runs = store
     cfg, _summary, run_dir = runs[8e3]
+    with pytest.raises(ValueError, match="not cyclic"):  # a placement holds its load constant
+        at_next_peak(next(root.glob("placement-*")))
     f = cfg.loading.frequency
     assert next_peak(0.0, f, 0.0) == (0.5 / f, 1)
     assert next_peak(0.5 / f, f, 0.0) == (0.5 / f, 1)  # on a peak: that peak
