@@ -8,7 +8,7 @@ block's contacts (docs/benchmarks.md, "Batched kernels").
    (vectorised by LLVM with gather instructions: no call, no reduction, no branch that
    cannot become a select, and no argument sharing memory with the results), the results
    into the columns of a struct-of-arrays scratch, then written back (scalar);
-4. the slip work summed in the order of the listed pairs.
+4. the slip work summed in the order of the listed pairs (by the scatter, unless a pair opened).
 
 Every contact goes through the same floating-point operations in the same order as in the
 one-pass block, so the results are bit-identical to it (tests/unit/test_pairs_batched.py);
@@ -110,16 +110,17 @@ def _law_pass(k0, nc, slot, row, pj, pos, radius, sbody, smat, fs, bpos, bvel, b
 
 
 @jit
-def _scatter(k0, nc, slot, p_lo, buf, slip_of, adds, fs, force, point, povl, visc):
+def _scatter(k0, nc, slot, p_lo, buf, slip_of, adds, fs, force, point, povl, visc, slip):
     """Results of contacts k0 .. k0+nc-1 into the pair records, each pair's slip work into
-    ``slip_of`` (and ``adds``). Returns (the viscous work ``visc`` so far plus the batch's,
-    summed contact by contact, the batch's largest overlap ratio)."""
+    ``slip_of`` (and ``adds``). Returns (the viscous and the slip work ``visc``, ``slip`` so
+    far plus the batch's, each summed contact by contact, the batch's largest overlap ratio)."""
     worst = 0.0
     for c in range(nc):
         p = slot[k0 + c]
         slip_of[p - p_lo] = buf[(O_SLIP) * CHUNK + c]
         adds[p - p_lo] = True
         visc += buf[(O_VISC) * CHUNK + c]
+        slip += buf[(O_SLIP) * CHUNK + c]
         for a in range(3):
             force[p, a] = buf[(O_F0 + a) * CHUNK + c]
             fs[p, a] = buf[(O_S0 + a) * CHUNK + c]
@@ -128,7 +129,7 @@ def _scatter(k0, nc, slot, p_lo, buf, slip_of, adds, fs, force, point, povl, vis
         ratio = buf[(O_RATIO) * CHUNK + c]
         if ratio > worst:
             worst = ratio
-    return visc, worst
+    return visc, slip, worst
 
 
 @jit
@@ -177,7 +178,8 @@ def pair_block_batched(lo, hi, bodies, spheres, pairs, mats, dt, xi, model, law)
             row[nopen - 1] = i
             nopen -= held & (1 - touch)
     # each pair's slip work (a contact's, or the spring energy released as it opens), summed
-    # in pair order at the end as the one-pass block does (``adds``: the pair adds a term)
+    # in pair order as the one-pass block does (``adds``: the pair adds a term); with no pair
+    # opening, pair order is the contacts' order and the scatter sums it on the way
     slip_of = np.empty(npair)
     adds = np.zeros(npair, np.bool_)
     # 2. opening pairs: the shear spring's energy is dissipated, the history dropped
@@ -200,16 +202,20 @@ def pair_block_batched(lo, hi, bodies, spheres, pairs, mats, dt, xi, model, law)
     # 3. contacts in batches: gather, the law as SIMD code, scatter
     buf = np.empty(N_OUT * CHUNK)
     visc = 0.0
+    slip = 0.0
     worst = 0.0
     for k0 in range(0, nc, CHUNK):
         m = min(CHUNK, nc - k0)
         # every argument but buf is only read, and buf is the block's own
         _law_pass(k0, m, slot, row, pj, pos, radius, sbody, smat, fs, bodies.pos, bodies.vel, bodies.omega,
                   bodies.mass, mats, buf, dt, xi)  # fmt: skip
-        visc, w = _scatter(k0, m, slot, p_lo, buf, slip_of, adds, fs, force, point, povl, visc)
+        visc, slip, w = _scatter(k0, m, slot, p_lo, buf, slip_of, adds, fs, force, point, povl, visc, slip)
         worst = max(worst, w)
-    slip = 0.0
-    for q in range(npair):
-        if adds[q]:
-            slip += slip_of[q]
+    if nopen < npair:
+        # pairs opened: their terms interleave with the contacts', so the sum is redone in pair
+        # order (the loop's branch is a coin toss per pair: taken only in these rare blocks)
+        slip = 0.0
+        for q in range(npair):
+            if adds[q]:
+                slip += slip_of[q]
     return worst, slip, visc, 0.0
