@@ -205,6 +205,9 @@ def sphere_block(lo, hi, bodies, spheres, pairs, walls, mats, dt, xi, model, law
     splastic = spheres.plastic
     nw = wactive.shape[0]
     damaging = HERTZIAN and model != LINEAR and model != SCALED
+    # the law record as a tuple of floats: an array handed to the inlined wall contact costs
+    # a reference-count round trip (two atomic operations) per call
+    law_t = (law[0], law[1], law[2], law[3], law[4], law[5], law[6], law[7])
     worst = 0.0
     slip = 0.0
     visc = 0.0
@@ -248,7 +251,7 @@ def sphere_block(lo, hi, bodies, spheres, pairs, walls, mats, dt, xi, model, law
                 (mats[mw, M_E], mats[mw, M_NU], mats[mw, M_MU]),
                 (bvel[b, 0], bvel[b, 1], bvel[b, 2], bomega[b, 0], bomega[b, 1], bomega[b, 2], bmass[b]),
                 (hist[s, w, 0], hist[s, w, 1], hist[s, w, 2], wsf[s, w, 0], wsf[s, w, 1], wsf[s, w, 2], wdmg[s, w]),
-                dt, xi, model, law,
+                dt, xi, model, law_t,
             )  # fmt: skip
             for k in range(3):
                 hist[s, w, k] = new[k]
