@@ -110,6 +110,17 @@ def model_of(laws: np.ndarray, family: int) -> int:
     return int(laws[family, L_MODEL])
 
 
+assert N_LAW == 8, "law_tuple lists every slot of a law record"
+
+
+@inlined
+def law_tuple(law):
+    """A law record (N_LAW,) as a tuple of floats, indexed like the array. A kernel hands this
+    to the laws it inlines per contact: an array argument costs each call a reference-count
+    round trip (two atomic operations), a tuple of floats nothing."""
+    return (law[0], law[1], law[2], law[3], law[4], law[5], law[6], law[7])
+
+
 @inlined
 def _hertzian(model):
     return model == HERTZ_MINDLIN or model == CDM

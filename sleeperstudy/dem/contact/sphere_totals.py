@@ -22,7 +22,7 @@ from ..state import (
     P_XI,
     WALL_FLOOR,
 )
-from .law import LINEAR, SCALED, _hertzian, released_energy, released_energy_linear, respond, respond_linear
+from .law import LINEAR, SCALED, _hertzian, law_tuple, released_energy, released_energy_linear, respond, respond_linear
 from .layer import contact_share, contact_share_linear, layer_stiffness
 
 # False in the kernels compiled for the laws without damage (the *_linear twins at the end):
@@ -205,9 +205,7 @@ def sphere_block(lo, hi, bodies, spheres, pairs, walls, mats, dt, xi, model, law
     splastic = spheres.plastic
     nw = wactive.shape[0]
     damaging = HERTZIAN and model != LINEAR and model != SCALED
-    # the law record as a tuple of floats: an array handed to the inlined wall contact costs
-    # a reference-count round trip (two atomic operations) per call
-    law_t = (law[0], law[1], law[2], law[3], law[4], law[5], law[6], law[7])
+    law_t = law_tuple(law)  # no reference-count round trip per wall contact (dem.contact.law.law_tuple)
     worst = 0.0
     slip = 0.0
     visc = 0.0
