@@ -46,15 +46,16 @@ def _gather_pairs(s, X0, X1, X2, start, tstart, tpair, pforce, ppoint):
     t0 = 0.0
     t1 = 0.0
     t2 = 0.0
+    s1 = s + np.uint64(1)  # s is unsigned (uint64 + int64 would be a float)
     for side in range(2):
         q_lo = start[s] if side == 0 else tstart[s]
-        q_hi = start[s + 1] if side == 0 else tstart[s + 1]
+        q_hi = start[s1] if side == 0 else tstart[s1]
         sign = 1.0 if side == 0 else -1.0
         for q in range(q_lo, q_hi):
             # no test for contact: a listed pair out of contact holds a zero force (set when
             # it opens), and summing its zeros is cheaper than a branch that is taken half
             # the time at random
-            p = np.uint64(q) if side == 0 else np.uint64(tpair[q])  # unsigned: no wraparound code
+            p = np.uint64(q) if side == 0 else np.uint64(tpair[np.uint64(q)])  # unsigned: no wraparound code
             g0 = sign * pforce[p, 0]
             g1 = sign * pforce[p, 1]
             g2 = sign * pforce[p, 2]
@@ -211,7 +212,8 @@ def sphere_block(lo, hi, bodies, spheres, pairs, walls, mats, dt, xi, model, law
     visc = 0.0
     wall_work = 0.0
     plastic = 0.0
-    for s in range(lo, hi):
+    for s_ in range(lo, hi):
+        s = np.uint64(s_)  # unsigned: no wraparound code per access (docs/architecture.md)
         b = np.uint64(sbody[s])
         X0, X1, X2 = bpos[b, 0], bpos[b, 1], bpos[b, 2]
         f0, f1, f2, t0, t1, t2 = _gather_pairs(s, X0, X1, X2, start, tstart, tpair, pforce, ppoint)
