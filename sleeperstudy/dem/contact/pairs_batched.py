@@ -155,10 +155,11 @@ def pair_block_batched(lo, hi, bodies, spheres, pairs, mats, dt, xi, model, law)
     row = np.empty(npair, np.int64)
     nc = 0
     nopen = npair  # opening pairs fill the same arrays from the top
-    for i in range(lo, hi):
+    for i_ in range(lo, hi):
+        i = np.uint64(i_)  # unsigned: no wraparound code per access (see _law_pass)
         r_i = radius[i]
         xi0, xi1, xi2 = pos[i, 0], pos[i, 1], pos[i, 2]
-        for p_ in range(start[i], start[i + 1]):
+        for p_ in range(start[i], start[i + np.uint64(1)]):
             p = np.uint64(p_)  # unsigned: no wraparound code per access (see _law_pass)
             j = np.uint64(pj[p])
             d0 = pos[j, 0] - xi0
@@ -171,11 +172,12 @@ def pair_block_batched(lo, hi, bodies, spheres, pairs, mats, dt, xi, model, law)
             held = int(povl[p] != 0.0) | int(fs[p, 0] != 0.0) | int(fs[p, 1] != 0.0) | int(fs[p, 2] != 0.0)
             # both entries are written, and kept if their count moves (where the two lists
             # meet, both write the same pair)
-            slot[nc] = p
-            row[nc] = i
+            top = np.uint64(nopen - 1)
+            slot[np.uint64(nc)] = p
+            row[np.uint64(nc)] = i
             nc += touch
-            slot[nopen - 1] = p
-            row[nopen - 1] = i
+            slot[top] = p
+            row[top] = i
             nopen -= held & (1 - touch)
     # each pair's slip work (a contact's, or the spring energy released as it opens), summed
     # in pair order as the one-pass block does (``adds``: the pair adds a term); with no pair
