@@ -134,7 +134,9 @@ def integrate_block_batched(lo, hi, bodies, spheres, dt, lam, g0, g1, g2):
     slot = np.empty(CHUNK, np.int64)
     n = 0
     # 1. totals and translation; the rotation's inputs gathered
-    for b in range(lo, hi):
+    for b_ in range(lo, hi):
+        b = np.uint64(b_)  # unsigned: no wraparound code per access (uint64 - int64 would be a float: b_ - lo)
+        tb = np.uint64(3 * (b_ - lo))
         m = mass[b]
         F0 = fext[b, 0] + m * g0
         F1 = fext[b, 1] + m * g1
@@ -142,7 +144,7 @@ def integrate_block_batched(lo, hi, bodies, spheres, dt, lam, g0, g1, g2):
         T0 = text[b, 0]
         T1 = text[b, 1]
         T2 = text[b, 2]
-        for s_ in range(first[b], first[b + 1]):
+        for s_ in range(first[b], first[b + np.uint64(1)]):
             s = np.uint64(s_)  # unsigned: no wraparound code per access (dem.contact.pairs_batched)
             F0 += sforce[s, 0]
             F1 += sforce[s, 1]
@@ -161,8 +163,8 @@ def integrate_block_batched(lo, hi, bodies, spheres, dt, lam, g0, g1, g2):
             if lam > 0.0:
                 a_free = a
                 a *= 1.0 - lam * sign(a * (v + 0.5 * dt * a))
-                trans[3 * (b - lo) + k] = m * (a - a_free) * (v + 0.5 * a * dt) * dt
-                applied[3 * (b - lo) + k] = True
+                trans[tb + np.uint64(k)] = m * (a - a_free) * (v + 0.5 * a * dt) * dt
+                applied[tb + np.uint64(k)] = True
                 v += a * dt
             else:
                 v += a * dt
@@ -191,12 +193,14 @@ def integrate_block_batched(lo, hi, bodies, spheres, dt, lam, g0, g1, g2):
     speed_max = 0.0
     bad = 0
     damp = 0.0
-    for b in range(lo, hi):
+    for b_ in range(lo, hi):
+        b = np.uint64(b_)
+        tb = np.uint64(3 * (b_ - lo))
         for k in range(3):
-            if applied[3 * (b - lo) + k]:
-                damp -= trans[3 * (b - lo) + k]
+            if applied[tb + np.uint64(k)]:
+                damp -= trans[tb + np.uint64(k)]
         if not (blocked[b] & 8):
-            damp -= 0.5 * power[b - lo] * dt
+            damp -= 0.5 * power[np.uint64(b_ - lo)] * dt
         vx, vy, vz = vel[b, 0], vel[b, 1], vel[b, 2]
         sp = math.sqrt(vx * vx + vy * vy + vz * vz)
         if not math.isfinite(sp + pos[b, 0] + pos[b, 1] + pos[b, 2]):
@@ -205,7 +209,7 @@ def integrate_block_batched(lo, hi, bodies, spheres, dt, lam, g0, g1, g2):
             speed_max = sp
         X0, X1, X2 = pos[b, 0], pos[b, 1], pos[b, 2]
         q0, q1, q2, q3 = quat[b, 0], quat[b, 1], quat[b, 2], quat[b, 3]
-        for s_ in range(first[b], first[b + 1]):
+        for s_ in range(first[b], first[b + np.uint64(1)]):
             s = np.uint64(s_)
             o0, o1, o2 = rotate4(q0, q1, q2, q3, offset[s, 0], offset[s, 1], offset[s, 2])
             y0 = X0 + o0
