@@ -357,16 +357,18 @@ def gather_range(lo, hi, links, fext, text, cforce, ctorque):
     l_node_start = links.node_start
     l_torque_i = links.torque_i
     l_torque_j = links.torque_j
-    for k in range(lo, hi):
-        b = l_node_body[k]
+    for k_ in range(lo, hi):
+        k = np.uint64(k_)  # unsigned: no wraparound code per access (docs/architecture.md)
+        b = np.uint64(l_node_body[k])
         f0 = cforce[k, 0]
         f1 = cforce[k, 1]
         f2 = cforce[k, 2]
         t0 = ctorque[k, 0]
         t1 = ctorque[k, 1]
         t2 = ctorque[k, 2]
-        for q in range(l_node_start[k], l_node_start[k + 1]):
-            l = l_node_link[q]
+        for q_ in range(l_node_start[k], l_node_start[k + np.uint64(1)]):
+            q = np.uint64(q_)
+            l = np.uint64(l_node_link[q])
             if l_node_side[q] == 0:
                 f0 += l_force[l, 0]
                 f1 += l_force[l, 1]

@@ -77,9 +77,10 @@ def _gather(l0, nl, b_pos, b_quat, l_bi, l_bj, l_state, buf):
     """Node separations and orientations of links l0 .. l0+CHUNK-1 into the columns of
     ``buf``; past the last link (nl - 1) its columns repeat that link."""
     for k in range(CHUNK):
-        l = min(l0 + k, nl - 1)
-        b1 = l_bi[l]
-        b2 = l_bj[l]
+        # unsigned: no wraparound code per access (docs/architecture.md, "Unsigned indices")
+        l = np.uint64(min(l0 + k, nl - 1))
+        b1 = np.uint64(l_bi[l])
+        b2 = np.uint64(l_bj[l])
         buf[I_DX0 * CHUNK + k] = b_pos[b2, 0] - b_pos[b1, 0]
         buf[I_DX1 * CHUNK + k] = b_pos[b2, 1] - b_pos[b1, 1]
         buf[I_DX2 * CHUNK + k] = b_pos[b2, 2] - b_pos[b1, 2]
@@ -155,7 +156,7 @@ def _scatter(l0, m, buf, l_f_n, l_force, l_torque_i, l_torque_j):
         if buf[(N_IN + O_SLOW) * CHUNK + k] != 0.0:
             slow += 1
             continue
-        l = l0 + k
+        l = np.uint64(l0 + k)
         l_f_n[l] = buf[(N_IN + O_FN) * CHUNK + k]
         for c in range(3):
             l_force[l, c] = buf[(N_IN + O_F0 + c) * CHUNK + k]
