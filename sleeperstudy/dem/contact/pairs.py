@@ -11,7 +11,7 @@ import numpy as np
 
 from .._jit import BLOCK, dual, folded, jit, prange, specialised
 from ..state import FAMILY_PAIR, L_MODEL, M_E, M_MU, M_NU, P_DT, P_E_PLASTIC, P_E_SLIP, P_E_VISC, P_XI
-from .law import LINEAR, SCALED, _hertzian, released_energy, released_energy_linear, respond, respond_linear
+from .law import LINEAR, SCALED, _hertzian, law_tuple, released_energy, released_energy_linear, respond, respond_linear
 from .pairs_batched import pair_block_batched
 
 # False in the block compiled for the laws without damage (_pair_block_linear): its damage
@@ -47,6 +47,7 @@ def _pair_block(lo, hi, bodies, spheres, pairs, mats, dt, xi, model, law):
     splastic = spheres.plastic
     # only the CDM keeps a damage per contact: the linear laws leave the array untouched
     damaging = HERTZIAN and model != LINEAR and model != SCALED
+    law_t = law_tuple(law)  # no reference-count round trip per contact (dem.contact.law.law_tuple)
     worst = 0.0
     slip = 0.0
     visc = 0.0
@@ -78,7 +79,7 @@ def _pair_block(lo, hi, bodies, spheres, pairs, mats, dt, xi, model, law):
                     fs2 = fs[p, 0] * fs[p, 0] + fs[p, 1] * fs[p, 1] + fs[p, 2] * fs[p, 2]
                     mj = smat[j]
                     slip += released_energy(
-                        model, law, E_i, r_i, nu_i, mats[mj, M_E], r_j, mats[mj, M_NU], povl[p], pdmg[p], 0.0, fs2
+                        model, law_t, E_i, r_i, nu_i, mats[mj, M_E], r_j, mats[mj, M_NU], povl[p], pdmg[p], 0.0, fs2
                     )
                     povl[p] = 0.0
                     if damaging:
@@ -112,7 +113,7 @@ def _pair_block(lo, hi, bodies, spheres, pairs, mats, dt, xi, model, law):
             dv2 = (vi2 + wi0 * a1 - wi1 * a0) - (bvel[bj, 2] + wj0 * b1 - wj1 * b0)
             spin_n = 0.5 * ((wi0 + wj0) * n0 + (wi1 + wj1) * n1 + (wi2 + wj2) * n2)
             f0, f1, f2, f_n, s0, s1, s2, w_slip, w_visc, _, dmg, w_plastic = respond(
-                model, law, E_i, r_i, nu_i, mu_i, mats[mj, M_E], r_j, mats[mj, M_NU], mats[mj, M_MU], m_eff, xi,
+                model, law_t, E_i, r_i, nu_i, mu_i, mats[mj, M_E], r_j, mats[mj, M_NU], mats[mj, M_MU], m_eff, xi,
                 fs[p, 0], fs[p, 1], fs[p, 2], n0, n1, n2, dv0, dv1, dv2, spin_n, overlap, dt,
                 pdmg[p] if damaging else 0.0,
             )  # fmt: skip
