@@ -52,10 +52,12 @@ def _pair_block(lo, hi, bodies, spheres, pairs, mats, dt, xi, model, law):
     slip = 0.0
     visc = 0.0
     plastic = 0.0
-    for i in range(lo, hi):
-        bi = sbody[i]
+    for i_ in range(lo, hi):
+        # unsigned: no wraparound code per access (docs/architecture.md, "Unsigned indices")
+        i = np.uint64(i_)
+        bi = np.uint64(sbody[i])
         r_i = radius[i]
-        mi = smat[i]
+        mi = np.uint64(smat[i])
         E_i = mats[mi, M_E]
         nu_i = mats[mi, M_NU]
         mu_i = mats[mi, M_MU]
@@ -63,8 +65,9 @@ def _pair_block(lo, hi, bodies, spheres, pairs, mats, dt, xi, model, law):
         X0, X1, X2 = bpos[bi, 0], bpos[bi, 1], bpos[bi, 2]
         wi0, wi1, wi2 = bomega[bi, 0], bomega[bi, 1], bomega[bi, 2]
         vi0, vi1, vi2 = bvel[bi, 0], bvel[bi, 1], bvel[bi, 2]
-        for p in range(start[i], start[i + 1]):
-            j = pj[p]
+        for p_ in range(start[i], start[i + np.uint64(1)]):
+            p = np.uint64(p_)
+            j = np.uint64(pj[p])
             r_j = radius[j]
             d0 = pos[j, 0] - xi0
             d1 = pos[j, 1] - xi1
@@ -77,7 +80,7 @@ def _pair_block(lo, hi, bodies, spheres, pairs, mats, dt, xi, model, law):
                 if povl[p] != 0.0 or fs[p, 0] != 0.0 or fs[p, 1] != 0.0 or fs[p, 2] != 0.0:
                     # the opening contact's shear spring is dropped: its energy is dissipated
                     fs2 = fs[p, 0] * fs[p, 0] + fs[p, 1] * fs[p, 1] + fs[p, 2] * fs[p, 2]
-                    mj = smat[j]
+                    mj = np.uint64(smat[j])
                     slip += released_energy(
                         model, law_t, E_i, r_i, nu_i, mats[mj, M_E], r_j, mats[mj, M_NU], povl[p], pdmg[p], 0.0, fs2
                     )
@@ -95,8 +98,8 @@ def _pair_block(lo, hi, bodies, spheres, pairs, mats, dt, xi, model, law):
             c0 = xi0 + lever * n0
             c1 = xi1 + lever * n1
             c2 = xi2 + lever * n2
-            bj = sbody[j]
-            mj = smat[j]
+            bj = np.uint64(sbody[j])
+            mj = np.uint64(smat[j])
             ma = bmass[bi]
             mb = bmass[bj]
             m_eff = ma * mb / (ma + mb)
