@@ -135,7 +135,7 @@ def integrate_block_batched(lo, hi, bodies, spheres, dt, lam, g0, g1, g2):
     n = 0
     # 1. totals and translation; the rotation's inputs gathered
     for b_ in range(lo, hi):
-        b = np.uint64(b_)  # unsigned: no wraparound code per access (uint64 - int64 would be a float: b_ - lo)
+        b = np.uint64(b_)  # unsigned: no wraparound code per access; offsets from lo use b_
         tb = np.uint64(3 * (b_ - lo))
         m = mass[b]
         F0 = fext[b, 0] + m * g0

@@ -46,7 +46,7 @@ def _gather_pairs(s, X0, X1, X2, start, tstart, tpair, pforce, ppoint):
     t0 = 0.0
     t1 = 0.0
     t2 = 0.0
-    s1 = s + np.uint64(1)  # s is unsigned (uint64 + int64 would be a float)
+    s1 = s + np.uint64(1)  # stays unsigned (numba 0.68 types uint64 + int64 as a signed int64)
     for side in range(2):
         q_lo = start[s] if side == 0 else tstart[s]
         q_hi = start[s1] if side == 0 else tstart[s1]
