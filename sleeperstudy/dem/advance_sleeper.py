@@ -23,11 +23,12 @@ from .contact.sleeper import (
     sleeper_contact_forces,
     sleeper_contact_forces_serial,
 )
+from .integrate import sign
 from .links import gather_range, load_signal
 from .links_batched import link_constants, link_range_batched
 from .load_table import add_table_loads, table_load_power
-from .nodes_batched import integrate_nodes_batched, move_node, turn_node
 from .state import (
+    DRIVEN,
     FAMILY_SLEEPER,
     L_MODEL,
     OK,
@@ -57,8 +58,7 @@ def integrate_nodes(bodies, params):
     dem.integrate, so a state can move between the two integrators.
     Returns (max speed, any non-finite).
 
-    One pass over the nodes: the reference of dem.nodes_batched.integrate_nodes_batched,
-    which the step loops call.
+    Fused on purpose: one pass over the nodes per step.
     """
     # unpack once: array fields read through a namedtuple inside a loop are reloaded every time
     b_angmom = bodies.angmom
@@ -76,12 +76,75 @@ def integrate_nodes(bodies, params):
     g0, g1, g2 = params[P_GX], params[P_GY], params[P_GZ]
     speed_max = 0.0
     bad = 0
-    for b in range(b_mass.shape[0]):
+    for b in range(bodies.mass.shape[0]):
+        m = b_mass[b]
         mask = b_blocked[b]
-        sp2, finite = move_node(b, mask, b_mass[b], b_fext, b_pos, b_vel, dt, lam, g0, g1, g2)
+        for k in range(3):
+            if mask & (1 << k):
+                if mask & DRIVEN:  # prescribed velocity (dem.state.DRIVEN)
+                    b_pos[b, k] += b_vel[b, k] * dt
+                continue
+            gk = g0 if k == 0 else (g1 if k == 1 else g2)
+            a = (b_fext[b, k] + m * gk) / m
+            v = b_vel[b, k]
+            if lam > 0.0:
+                a *= 1.0 - lam * sign(a * (v + 0.5 * dt * a))
+            v += a * dt
+            b_vel[b, k] = v
+            b_pos[b, k] += v * dt
         if not (mask & 8):
-            turn_node(b, b_omega, b_text, b_quat, b_angmom, b_inertia[b, 0], dt, lam)
-        bad |= 1 - finite
+            inertia = b_inertia[b, 0]
+            L0 = inertia * b_omega[b, 0]
+            L1 = inertia * b_omega[b, 1]
+            L2 = inertia * b_omega[b, 2]
+            T0, T1, T2 = b_text[b, 0], b_text[b, 1], b_text[b, 2]
+            if lam > 0.0:
+                T0 *= 1.0 - lam * sign(T0 * b_omega[b, 0])
+                T1 *= 1.0 - lam * sign(T1 * b_omega[b, 1])
+                T2 *= 1.0 - lam * sign(T2 * b_omega[b, 2])
+            L0 += T0 * dt
+            L1 += T1 * dt
+            L2 += T2 * dt
+            inv_i = 1.0 / inertia
+            w0, w1, w2 = L0 * inv_i, L1 * inv_i, L2 * inv_i
+            qw, qx, qy, qz = b_quat[b, 0], b_quat[b, 1], b_quat[b, 2], b_quat[b, 3]
+            h2 = 0.25 * dt * dt * (w0 * w0 + w1 * w1 + w2 * w2)  # (half angle)^2
+            if h2 > 0.0:
+                if h2 < 1e-6:
+                    # cos h and sin(h)/h by their series: exact to round-off for h < 1e-3
+                    cw = 1.0 - h2 * (0.5 - h2 / 24.0)
+                    sh = 0.5 * dt * (1.0 - h2 * (1.0 / 6.0 - h2 / 120.0))
+                else:
+                    half = math.sqrt(h2)
+                    cw = math.cos(half)
+                    sh = 0.5 * dt * math.sin(half) / half
+                cx, cy, cz = sh * w0, sh * w1, sh * w2
+                # q <- dq q (turn about the world axis omega)
+                nw = cw * qw - cx * qx - cy * qy - cz * qz
+                nx = cw * qx + cx * qw + cy * qz - cz * qy
+                ny = cw * qy - cx * qz + cy * qw + cz * qx
+                nz = cw * qz + cx * qy - cy * qx + cz * qw
+                nq = math.sqrt(nw * nw + nx * nx + ny * ny + nz * nz)
+                inv = 1.0 / nq
+                qw, qx, qy, qz = nw * inv, nx * inv, ny * inv, nz * inv
+                b_quat[b, 0] = qw
+                b_quat[b, 1] = qx
+                b_quat[b, 2] = qy
+                b_quat[b, 3] = qz
+            b_omega[b, 0] = w0
+            b_omega[b, 1] = w1
+            b_omega[b, 2] = w2
+            # body-frame L = q^* L q
+            t0 = 2.0 * (-qy * L2 + qz * L1)
+            t1 = 2.0 * (-qz * L0 + qx * L2)
+            t2 = 2.0 * (-qx * L1 + qy * L0)
+            b_angmom[b, 0] = L0 + qw * t0 + (-qy * t2 + qz * t1)
+            b_angmom[b, 1] = L1 + qw * t1 + (-qz * t0 + qx * t2)
+            b_angmom[b, 2] = L2 + qw * t2 + (-qx * t1 + qy * t0)
+        vx, vy, vz = b_vel[b, 0], b_vel[b, 1], b_vel[b, 2]
+        sp2 = vx * vx + vy * vy + vz * vz
+        if not math.isfinite(sp2 + b_pos[b, 0] + b_pos[b, 1] + b_pos[b, 2]):
+            bad = 1
         speed_max = max(speed_max, sp2)
     return math.sqrt(speed_max), bad
 
@@ -140,7 +203,7 @@ def advance_sleeper_only(bodies, links, loads, cforce, ctorque, params, clock, s
     link_cst = link_constants(links)
     while n < max_steps and clock[0] < t_end - 0.5 * dt:
         changed += sleeper_internal(bodies, links, loads, clock[0], cforce, ctorque, link_cst)
-        speed, bad = integrate_nodes_batched(bodies, params)
+        speed, bad = integrate_nodes(bodies, params)
         clock[0] += dt
         step[0] += 1
         n += 1
