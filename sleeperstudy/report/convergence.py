@@ -54,7 +54,9 @@ def _log_axes(ax) -> None:
     ax.grid(alpha=0.3, which="both")
 
 
-REPORT_BUDGET = 0.05  # relative budget of the study report's bed-count table
+# relative budgets of the study report's bed-count table: 5 % and the 10 % a settlement study
+# is usually asked for
+REPORT_BUDGETS = (0.05, 0.10)
 
 
 def pareto_front(times: list[float], errs: list[float]) -> list[bool]:
@@ -371,11 +373,16 @@ def bedcount_sections(table: dict, labels: dict, figure: str | None, what: str, 
         "Relative to |mean|, the force balance absolute (a fraction of the applied load).",
         "",
     ]  # fmt: skip
-    needed = table.get("beds_needed") or {}
-    if needed and table.get("budget"):
-        parts = [f"{labels[k][0]}: {v['n']} beds ({_f(v['wall_time'], '.0f')} s)" if v else f"{labels[k][0]}: n/a"
-                 for k, v in needed.items() if k in keys]  # fmt: skip
-        lines += [f"Beds for a 95 % half-width within {100 * table['budget']:g} %: " + "; ".join(parts) + ".", ""]
+    single = [{"budget": table.get("budget"), "beds_needed": table.get("beds_needed")}]
+    budget_lines = []
+    for entry in table.get("beds_needed_by_budget") or single:
+        needed = entry["beds_needed"] or {}
+        if not (needed and entry["budget"]):
+            continue
+        parts = [f"{labels[k][0]}: {v['n']} beds ({_f(v['wall_time'], '.0f')} s, {_f(v['wall_time'] / 3600, '.3g')} h)"
+                 if v else f"{labels[k][0]}: n/a" for k, v in needed.items() if k in keys]  # fmt: skip
+        budget_lines.append(f"Beds for a 95 % half-width within {100 * entry['budget']:g} %: " + "; ".join(parts) + ".")
+    lines += budget_lines + ([""] if budget_lines else [])
     if figure:
         lines += [f"![{figure}]({figure})", ""]
     return lines
@@ -425,9 +432,11 @@ _STUDY_COST = ["settlement_left_final", "settlement_right_final", "contacts_max_
                "bed_porosity_interior"]  # fmt: skip
 
 
-def study_bed_count(beds: list, upstream_walls: dict[int, float] | None, budget: float = REPORT_BUDGET) -> dict:
+def study_bed_count(beds: list, upstream_walls: dict[int, float] | None,
+                    budgets: tuple[float, ...] = REPORT_BUDGETS) -> dict:  # fmt: skip
     """Bed-count table of a study's repeatability group: per-bed cost = bed + placement
-    (``upstream_walls``, by seed) + the case's load wall time."""
+    (``upstream_walls``, by seed) + the case's load wall time; the beds needed for each of
+    ``budgets`` in ``beds_needed_by_budget`` (the first also as ``beds_needed``)."""
     from .summary import case_numbers
 
     numbers = [case_numbers(c) for c in beds]
@@ -440,8 +449,10 @@ def study_bed_count(beds: list, upstream_walls: dict[int, float] | None, budget:
     else:
         walls, note = loads, "load phase only: the bed and placement wall times are not known here"
     finite = [w for w in walls if math.isfinite(w)]
-    table = bed_count_table(values, float(np.mean(finite)) if finite else math.nan, budget=budget,
-                            absolute=("force_balance_peak",))  # fmt: skip
+    per_bed = float(np.mean(finite)) if finite else math.nan
+    tables = [bed_count_table(values, per_bed, budget=b, absolute=("force_balance_peak",)) for b in budgets]
+    table = tables[0]
+    table["beds_needed_by_budget"] = [{"budget": b, "beds_needed": t["beds_needed"]} for b, t in zip(budgets, tables)]
     table["cost_note"] = note
     return table
 

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from scipy.stats import t as t_dist
 
 sys.path.insert(0, str(Path(__file__).parents[1]))
 import study_fakes  # noqa: E402
@@ -101,6 +102,22 @@ def test_study_report_puts_numerical_error_next_to_the_bed_count_cost(study_stor
     assert rows[5]["wall_time"] == pytest.approx(5 * table["wall_time_per_bed"])
     s = table["stats"]["bed_porosity"]["std"]
     assert rows[2]["bed_porosity"]["half_width"] == pytest.approx(12.706204736 * s / math.sqrt(2))
+    # the fewest beds for a 95 % half-width within 5 % and within 10 % of the mean, each the first
+    # n with t(0.975, n-1) s / sqrt(n) <= budget |mean| (t from scipy), and both in the summary
+    budgets = [e["budget"] for e in table["beds_needed_by_budget"]]
+    assert budgets == [0.05, 0.10] and table["beds_needed"] == table["beds_needed_by_budget"][0]["beds_needed"]
+    checked = 0
+    for entry in table["beds_needed_by_budget"]:
+        for key, need in entry["beds_needed"].items():
+            st = table["stats"][key]
+            if need is None:
+                continue
+            limit = entry["budget"] * (1.0 if key == "force_balance_peak" else abs(st["mean"]))
+            n = next(n for n in range(2, 10001) if t_dist.ppf(0.975, n - 1) * st["std"] / math.sqrt(n) <= limit)
+            assert need["n"] == n and need["wall_time"] == pytest.approx(n * table["wall_time_per_bed"])
+            checked += 1
+    assert checked >= 2
+    assert "Beds for a 95 % half-width within 5 %" in md and "Beds for a 95 % half-width within 10 %" in md
 
 
 def test_study_report_without_wall_times_says_the_cost_is_the_load_only(study_store):
