@@ -2,9 +2,9 @@
 
 Times the pair block, the sphere totals and the integration one after another on a bench bed
 (each stage kernel called alone, so their sum is not the step: the step fuses the totals with
-the integration), then the engine's own step loop on a fresh copy. Prints one JSON line: ns per
-sphere and step of each kernel, of the whole step, the step rate, listed pairs and contacts per
-sphere.
+the integration), the totals again without the walls (every near-wall list emptied), then the
+engine's own step loop on a fresh copy. Prints one JSON line: ns per sphere and step of each
+kernel, of the whole step, the step rate, listed pairs and contacts per sphere.
 
 Usage: ``python benchmarks/kernel_profile.py BED.h5 [THREADS] [STEPS]`` (defaults 1, 300). Run
 it as a script, not with ``python -c``: ``-c`` puts the current directory ahead of PYTHONPATH, so
@@ -60,6 +60,13 @@ def profile(path: str, threads: int = 1, steps: int = 300) -> dict:
             spent["integrate"] += t3 - t2
     counted = steps - WARM_STEPS
     out = {k: 1e9 * v / counted / ns for k, v in spent.items()}
+    # the walls' share of the totals: the same totals with every sphere's near-wall list empty
+    bare = copy.deepcopy(scene)
+    bare.walls.near[:] = 0
+    t0 = time.perf_counter()
+    for _ in range(counted):
+        totals_k(bare.bodies, bare.spheres, bare.pairs, bare.walls, bare.mats, bare.params, bare.laws)
+    out["totals_without_walls"] = 1e9 * (time.perf_counter() - t0) / counted / ns
     whole = copy.deepcopy(base)
     engine.run(whole, steps=50)
     t0 = time.perf_counter()
