@@ -88,6 +88,11 @@ class Job:
         self.rng_state = None
         self.extra: dict = {}  # {group: {name: array}} saved with every checkpoint
         self.stage_wall: dict[str, float] = {}
+        # CPU time of the process per stage (all its threads; a paused or waiting process
+        # accrues none): the compute cost, where the wall time also counts the machine's other
+        # work. Stages begun by a version that did not count it are in stage_cpu_unknown.
+        self.stage_cpu: dict[str, float] = {}
+        self.stage_cpu_unknown: set[str] = set()
         self.stage_steps: dict[str, int] = {}
         self.stage_sphere_steps: dict[str, float] = {}  # spheres x steps (trimming changes the count)
         self.stage_sim: dict[str, float] = {}
@@ -116,6 +121,7 @@ class Job:
     # -- checkpoints -------------------------------------------------------------------------
     def save(self, stage: int, ctl: dict, path: Path | None = None) -> None:
         info = dict(stage=stage, ctl=ctl, wall=self.stage_wall, steps=self.stage_steps, sim=self.stage_sim,
+                    cpu=self.stage_cpu, cpu_unknown=sorted(self.stage_cpu_unknown),
                     sphere_steps=self.stage_sphere_steps,
                     energy=self.stage_energy, peak_overlap=self.stage_peak_overlap)  # fmt: skip
         save_checkpoint(
@@ -140,6 +146,10 @@ class Job:
         self.stage = int(info["stage"])
         self.ctl = info["ctl"]
         self.stage_wall = info.get("wall", {})
+        self.stage_cpu = info.get("cpu", {})
+        # and the stages finished by a version that did not count CPU time
+        unknown = {n for n in self.stage_wall if n not in self.stage_cpu}
+        self.stage_cpu_unknown = set(info.get("cpu_unknown", [])) | unknown
         self.stage_steps = info.get("steps", {})
         self.stage_sphere_steps = info.get("sphere_steps", {})
         self.stage_sim = info.get("sim", {})
@@ -182,7 +192,11 @@ class Job:
         # mid-stage checkpoint), so an interrupted stage still counts all of its work
         wall_before = ctl.get("wall_before", 0.0)
         steps_before = ctl.get("steps_before", 0)
+        if "wall_before" in ctl and "cpu_before" not in ctl:
+            self.stage_cpu_unknown.add(self.stage_name)  # begun by a version that did not count it
+        cpu_before = ctl.get("cpu_before", 0.0)
         wall0 = time.time()
+        cpu0 = time.process_time()
         steps0 = int(sc.step[0])
         t_span = (ctl["t_end"] - ctl["t_start"]) if np.isfinite(ctl["t_end"]) else max(sc.time - ctl["t_start"], 1e-9)
 
@@ -201,6 +215,7 @@ class Job:
                 stop = True
             if not stop and time.time() - self._last_save > self.checkpoint_every:
                 ctl["wall_before"] = wall_before + time.time() - wall0
+                ctl["cpu_before"] = cpu_before + time.process_time() - cpu0
                 ctl["steps_before"] = steps_before + int(s.step[0]) - steps0
                 self.save(self.stage, ctl)
             return stop
@@ -214,13 +229,14 @@ class Job:
         name = self.stage_name
         steps = steps_before + int(sc.step[0]) - steps0
         self.stage_wall[name] = self.stage_wall.get(name, 0.0) + wall_before + time.time() - wall0
+        self.stage_cpu[name] = self.stage_cpu.get(name, 0.0) + cpu_before + time.process_time() - cpu0
         self.stage_steps[name] = self.stage_steps.get(name, 0) + steps
         ns = sc.spheres.radius.shape[0]
         self.stage_sphere_steps[name] = self.stage_sphere_steps.get(name, 0.0) + float(ns) * steps
         self.stage_sim[name] = self.stage_sim.get(name, 0.0) + sc.time - ctl["t_start"]  # every substep
         energy.accumulate(self.stage_energy.setdefault(name, {}), ctl["e_start"], self.energy_snapshot(sc))
         self.stage_peak_overlap[name] = max(self.stage_peak_overlap.get(name, 0.0), float(sc.peak_overlap[0]))
-        for k in ("t_end", "t_start", "next_sample", "e_start", "wall_before", "steps_before"):
+        for k in ("t_end", "t_start", "next_sample", "e_start", "wall_before", "cpu_before", "steps_before"):
             ctl.pop(k, None)
 
     def stage_rows(self, names: Iterable[str], sphere_rate: bool = False) -> list[dict]:
@@ -230,14 +246,26 @@ class Job:
         ns = int(self.scene.spheres.radius.size) if sphere_rate else 0
         rows = []
         for n in names:
-            row = dict(name=n, wall_time=self.stage_wall.get(n, 0.0), steps=self.stage_steps.get(n, 0),
-                       simulated_time=self.stage_sim.get(n, 0.0))  # fmt: skip
+            row = dict(name=n, wall_time=self.stage_wall.get(n, 0.0), cpu_time=self.stage_cpu_time(n),
+                       steps=self.stage_steps.get(n, 0), simulated_time=self.stage_sim.get(n, 0.0))  # fmt: skip
             if sphere_rate:
                 wall = self.stage_wall.get(n)
                 sphere_steps = self.stage_sphere_steps.get(n, self.stage_steps.get(n, 0) * ns)
                 row["sphere_steps_per_s"] = sphere_steps / self.stage_wall[n] if wall else 0.0
             rows.append(row)
         return rows
+
+    def stage_cpu_time(self, name: str) -> float | None:
+        """CPU time of stage ``name`` [s], None where part of it was run by a version that did
+        not count it."""
+        if name in self.stage_cpu_unknown:
+            return None
+        return self.stage_cpu.get(name, 0.0)
+
+    def cpu_time(self) -> float | None:
+        """CPU time of the phase so far [s] (None when a stage's is unknown)."""
+        times = [self.stage_cpu_time(n) for n in self.stage_wall]
+        return None if any(t is None for t in times) else float(sum(times))
 
     def health(self) -> dict:
         """Numerical health of the phase so far: time step and the body limiting it, energy
@@ -304,7 +332,8 @@ def open_phase(cfg: RunConfig, run_dir: Path, phase: str, hooks: PhaseHooks | No
 def close_phase(job: Job, cfg: RunConfig, fields: dict, stage_rows: list[dict], wall_start: float,
                 health: dict | None = None) -> dict:  # fmt: skip
     """The closing every phase shares: the summary (``phase``, ``seed``, ``preset``, then the
-    phase's own ``fields``, then ``simulated_time``, ``wall_time``, ``wall_time_this_call``
+    phase's own ``fields``, then ``simulated_time``, ``wall_time``, ``cpu_time`` (None when part
+    of the phase ran on a version that did not count it), ``wall_time_this_call``
     (since ``wall_start``), ``stages`` and ``health``: the job's health plus ``health``), the
     phase checkpoint the next phase starts from, and the summary in ``result.h5`` (the study
     store keeps the returned dict as its ``summary.json``). Returns the summary."""
@@ -312,6 +341,7 @@ def close_phase(job: Job, cfg: RunConfig, fields: dict, stage_rows: list[dict], 
     summary |= dict(
         simulated_time=job.scene.time,
         wall_time=sum(job.stage_wall.values()),
+        cpu_time=job.cpu_time(),
         wall_time_this_call=time.time() - wall_start,
         stages=stage_rows,
         health=job.health() | (health or {}),

@@ -131,6 +131,9 @@ def test_load_summary_accounts_for_its_stages_and_the_profile_shape(store):
     assert cyclic["simulated_time"] == pytest.approx(cfg.loading.cycles / cfg.loading.frequency, rel=1e-3)
     assert cyclic["steps"] == pytest.approx(cyclic["simulated_time"] / summary["health"]["dt"], rel=0.05)
     assert summary["wall_time"] == pytest.approx(sum(row["wall_time"] for row in summary["stages"]))
+    # CPU time per stage as well (the compute cost, whatever else the machine runs)
+    assert summary["cpu_time"] == pytest.approx(sum(row["cpu_time"] for row in summary["stages"]))
+    assert cyclic["cpu_time"] > 0
     # the W-shape numbers are the shape of the stored profile at the last peak
     from sleeperstudy.sleeper.profile_shape import w_shape
 
