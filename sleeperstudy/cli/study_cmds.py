@@ -252,9 +252,11 @@ def report_command(
     walls = study_upstream_walls(graph, RunStore(store))
     conv = [r for r in find_results(store) if r.get("base", {}).get("preset") == ds.attrs.get("preset")]
     rebinned = _rebinned(graph, RunStore(store), bins) if bins else None
+    from ..report.run_time import run_times
+
     try:
         result = make_report(ds, out, title=f"Study {spec.name}", upstream_walls=walls, convergence=conv,
-                             pressure_rebinned=rebinned)  # fmt: skip
+                             pressure_rebinned=rebinned, run_times=run_times(graph, RunStore(store)))  # fmt: skip
     except (ValueError, OSError, RuntimeError, KeyError) as err:
         _fail(" ".join(str(err).split()))
     if lateral is not None:

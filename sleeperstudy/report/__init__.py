@@ -28,6 +28,7 @@ def make_report(
     upstream_walls: dict[int, float] | None = None,
     convergence: list[dict] | None = None,
     pressure_rebinned: list[dict] | None = None,
+    run_times: list[dict] | None = None,
 ) -> dict[str, Any]:
     """Write ``results.nc``, the figures and ``summary.md`` (+ ``summary.json``) into ``out``.
 
@@ -43,6 +44,9 @@ def make_report(
         ``sleeperstudy convergence`` tables to show next to the bed-to-bed error.
     pressure_rebinned : list of dict, optional
         :func:`sleeperstudy.report.rebin.rebin_runs` rows (pressure in finer bins from frames).
+    run_times : list of dict, optional
+        :func:`sleeperstudy.report.run_time.run_times` rows (each finished run's steps, wall and
+        CPU time), for the section "Run time".
 
     Returns
     -------
@@ -55,6 +59,7 @@ def make_report(
     from .convergence import study_sections
     from .long_runs import long_cases, long_numbers, long_section
     from .rebin import rebin_section
+    from .run_time import run_time_section, run_time_totals
     from .summary import bed_statistics, case_numbers, markdown, plastic_cases
     from .variants import variant_section, variant_summary, variants
 
@@ -100,7 +105,7 @@ def make_report(
     names = [f.name for f in files]
     extra_md, cost_files, cost_numbers = study_sections(beds, out, upstream_walls, convergence)
     extra_md = extra_md + (long_section(long) if long else []) + rebin_section(pressure_rebinned or [])
-    extra_md = extra_md + variant_section(groups, rx)
+    extra_md = extra_md + variant_section(groups, rx) + run_time_section(run_times or [])
     md = markdown(title, dict(ds.attrs), all_cases, beds, amps, names, extra_md)
     (out / "summary.md").write_text(md, encoding="utf-8")
     result = {
@@ -116,6 +121,7 @@ def make_report(
         "long_runs": {c.label: long_numbers(c) for c in long},
         "pressure_rebinned": pressure_rebinned or [],
         "variants": variant_summary(groups, rx),
+        "run_times": {"runs": run_times or [], "totals": run_time_totals(run_times or [])},
         **cost_numbers,
     }
     result = _clean(result)
