@@ -59,20 +59,23 @@ def run_time_section(rows: list[dict]) -> list[str]:
     if not rows:
         return []
 
-    def hours(v):
-        return "n/a" if v is None else _f(v / HOUR, ".2f")
+    def seconds(v):
+        return "n/a" if v is None else _f(v, ".0f")
+
+    def both(v):
+        return "n/a" if v is None else f"{_f(v, '.0f')} s = {_f(v / HOUR, '.2f')} h"
 
     lines = ["## Run time", ""]
     body = [[r["run"], r["phase"], str(r["seed"]), "" if r["fmax_kN"] is None else _f(r["fmax_kN"], "g"),
-             str(r["steps"]), hours(r["wall_time"]), hours(r["cpu_time"]), str(r["threads"] or "")]
+             str(r["steps"]), seconds(r["wall_time"]), seconds(r["cpu_time"]), str(r["threads"] or "")]
             for r in rows]  # fmt: skip
-    lines += _table(["run", "phase", "bed", "F_max [kN]", "steps", "wall [h]", "CPU [h]", "threads"], body)
+    lines += _table(["run", "phase", "bed", "F_max [kN]", "steps", "wall [s]", "CPU [s]", "threads"], body)
     totals = run_time_totals(rows)
     body = []
     for k, t in totals.items():
-        cpu = hours(t["cpu_time"] if t["cpu_runs"] else None)
-        body.append([k, str(t["runs"]), str(t["steps"]), hours(t["wall_time"]), f"{cpu} ({t['cpu_runs']} runs)"])
-    lines += ["", *_table(["phase", "runs", "steps", "wall [h], summed", "CPU [h], summed"], body)]
+        cpu = both(t["cpu_time"] if t["cpu_runs"] else None)
+        body.append([k, str(t["runs"]), str(t["steps"]), both(t["wall_time"]), f"{cpu} ({t['cpu_runs']} runs)"])
+    lines += ["", *_table(["phase", "runs", "steps", "wall time, summed", "CPU time, summed"], body)]
     lines += [
         "",
         "Wall time: every sitting of a run, with whatever else the machine ran meanwhile (other runs, "
