@@ -1,4 +1,4 @@
-"""Typer commands of the study layer: ``run``, ``status``, ``report``, ``export-paraview``.
+"""Typer commands of the study layer: ``run``, ``status``, ``report``, ``archive``, ``export-paraview``.
 
 Registered by ``sleeperstudy/cli/app.py``. Imports of numpy, xarray, matplotlib, dask and
 pydantic happen inside the commands so ``sleeperstudy --help`` stays instant. Every error is
@@ -25,6 +25,14 @@ StudyArg = Annotated[
     typer.Argument(help="study file (TOML); default: the embedded studies/quick.toml", show_default=False),
 ]
 StoreOpt = Annotated[Path, typer.Option("--store", help="run store root (one folder per run)")]
+StoresOpt = Annotated[
+    list[Path] | None,
+    typer.Option(
+        "--store",
+        help="run store root or results archive (repeatable: a run is read from the first that has it finished)",
+        show_default="runs",
+    ),
+]
 JsonOpt = Annotated[bool, typer.Option("--json", help="print the result as JSON")]
 
 
@@ -121,6 +129,11 @@ def run_command(
     runs = RunStore(store)
     states = plan(graph, runs)
     counts = graph.counts()
+    if not dry_run and emit_slurm is None and runs.is_archive():
+        try:
+            runs.require_writable()
+        except ValueError as err:
+            _fail(str(err))
     if dry_run:
         rows = _runs_table(graph, states, runs)
         if json:
@@ -216,7 +229,7 @@ def status_command(study: StudyArg = None, store: StoreOpt = Path("runs"), json:
 
 def report_command(
     study: StudyArg = None,
-    store: StoreOpt = Path("runs"),
+    store: StoresOpt = None,
     out: Annotated[Path | None, typer.Option("--out", help="output folder (default: reports/<study name>)")] = None,
     pressure_bins: Annotated[
         str | None,
@@ -228,12 +241,14 @@ def report_command(
     push tests: lateral.png and lateral.md."""
     from ..io.netcdf import build_dataset
     from ..report import make_report
-    from ..study.store import RunStore
+    from ..study.store import StoreView
 
     bins = _bin_counts(pressure_bins) if pressure_bins else None  # bad input before anything is read
     spec, graph = _load(study)
     out = out or Path("reports") / spec.name
-    lateral = _lateral_report(graph, store, out) if graph.laterals else None
+    roots = store or [Path("runs")]
+    view = StoreView(roots)
+    lateral = _lateral_report(graph, view, out) if graph.laterals else None
     if lateral is not None and not graph.loads:  # a push-test study: its figure and table only
         if json:
             _emit(lateral)
@@ -242,21 +257,22 @@ def report_command(
                    f"tables in {lateral['markdown']}")  # fmt: skip
         return
     try:
-        RunStore(store).require_runs()
-        ds = build_dataset(graph, RunStore(store), read=READER, study=spec)
+        view.require_runs()
+        ds = build_dataset(graph, view, read=READER, study=spec)
     except (ValueError, OSError, KeyError) as err:
         _fail(" ".join(str(err).split()))
     from ..convergence.study import find_results, study_upstream_walls
 
-    # bed-count cost from the store's wall times; convergence tables of the same preset beside it
-    walls = study_upstream_walls(graph, RunStore(store))
-    conv = [r for r in find_results(store) if r.get("base", {}).get("preset") == ds.attrs.get("preset")]
-    rebinned = _rebinned(graph, RunStore(store), bins) if bins else None
+    # bed-count cost from the stores' wall times; convergence tables of the same preset beside it
+    walls = study_upstream_walls(graph, view)
+    found = [r for root in roots for r in find_results(root)]
+    conv = [r for r in found if r.get("base", {}).get("preset") == ds.attrs.get("preset")]
+    rebinned = _rebinned(graph, view, bins) if bins else None
     from ..report.run_time import run_times
 
     try:
         result = make_report(ds, out, title=f"Study {spec.name}", upstream_walls=walls, convergence=conv,
-                             pressure_rebinned=rebinned, run_times=run_times(graph, RunStore(store)))  # fmt: skip
+                             pressure_rebinned=rebinned, run_times=run_times(graph, view))  # fmt: skip
     except (ValueError, OSError, RuntimeError, KeyError) as err:
         _fail(" ".join(str(err).split()))
     if lateral is not None:
@@ -266,6 +282,36 @@ def report_command(
         return
     typer.echo(f"report of {spec.name}: {len(result['figures'])} figures, tables in {result['summary']}")
     typer.echo(f"  NetCDF: {result['netcdf']}")
+
+
+def archive_command(
+    study: StudyArg = None,
+    store: StoreOpt = Path("runs"),
+    to: Annotated[Path, typer.Option("--to", help="archive folder (created; runs already in it are kept)")] = Path(
+        "archive"
+    ),
+    json: JsonOpt = False,
+) -> None:
+    """Copy a study's finished runs into a results archive without checkpoints and with frames cut to the
+    sleeper's contacts (kB to a few MB per run): `report --store RUNS --store ARCHIVE` reads both."""
+    from ..study.archive import archive_runs
+    from ..study.store import RunStore
+
+    spec, graph = _load(study)
+    runs = RunStore(store)
+    try:
+        runs.require_runs()
+        result = archive_runs(graph, runs, to)
+    except (ValueError, OSError) as err:
+        _fail(" ".join(str(err).split()))
+    result = {"study": spec.name, "store": str(store), **result}
+    if json:
+        _emit(result)
+        return
+    n = result["counts"]
+    typer.echo(f"archive of {spec.name} in {to}: {n['archived']} run(s) archived, {n['kept']} kept, "
+               f"{n['not finished']} not finished; {result['archive_mb']:.1f} MB "
+               f"(the runs take {result['store_mb']:.1f} MB in the store)")  # fmt: skip
 
 
 def _bin_counts(text: str) -> list[int]:
@@ -294,13 +340,11 @@ def _rebinned(graph, store, bins: list[int]) -> list[dict]:
     return rows
 
 
-def _lateral_report(graph, store: Path, out: Path) -> dict:
+def _lateral_report(graph, st, out: Path) -> dict:
     """``lateral.png`` and ``lateral.md`` of the study's finished push tests (report.lateral)."""
     from ..io.results import read_results
     from ..report.lateral import lateral_report
-    from ..study.store import RunStore
 
-    st = RunStore(store)
     runs, seen = [], set()
     for _point, key in graph.laterals:
         if key in seen or st.state(key) != "done":
@@ -310,7 +354,7 @@ def _lateral_report(graph, store: Path, out: Path) -> dict:
         label = f"bed {cfg.seed}, {cfg.lateral.vertical_load / 1e3:g} kN" + ("" if cfg.lateral.crib else ", no crib")
         runs.append((label, read_results(st.run_dir(key), phase="lateral")))
     if not runs:
-        _fail(f"no finished lateral run in {store} for this study (run `sleeperstudy run` first)")
+        _fail(f"no finished lateral run in {st.root} for this study (run `sleeperstudy run` first)")
     try:
         return lateral_report(runs, out)
     except (ValueError, OSError, KeyError) as err:

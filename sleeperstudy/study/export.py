@@ -28,6 +28,9 @@ def check_finished(run_dir: Path) -> None:
     if not run_dir.is_dir():
         raise NotFoundError(f"export: {str(run_dir)!r} -- no such run folder")
     result = run_dir / S.RESULT_FILE
+    if RunStore(run_dir.parent).is_archive():
+        raise ResultsError(f"export: run {run_dir.name} is in a results archive (no checkpoint, frames cut to the "
+                           "sleeper's contacts); export it from its run store")  # fmt: skip
     status = RunStore(run_dir.parent).status(run_dir.name)
     if (run_dir / STATUS_FILE).exists() and status["state"] != "done":
         raise ResultsError(f"export: run {run_dir.name} is {status['state']}, not done; finish it first")

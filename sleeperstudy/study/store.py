@@ -15,6 +15,10 @@ States: ``pending`` (no folder or no status), ``running`` (a live process holds 
 :meth:`RunStore.run` writes a run only under its writer lock (``writer.lock``,
 :mod:`sleeperstudy.study.lock`): a second writer is refused with the holder's host, pid and
 start time, or waits; after waiting it finds the run done and writes nothing.
+
+A results archive (``sleeperstudy archive``, :mod:`sleeperstudy.study.archive`) has the same
+layout without checkpoints and with ``archive.json`` at its root: it is read like a store
+(:class:`StoreView` reads several as one) and never written by a run.
 """
 
 from __future__ import annotations
@@ -38,6 +42,7 @@ STATUS_FILE = "status.json"
 SPEC_FILE = "spec.json"
 SUMMARY_FILE = "summary.json"
 PROGRESS_FILE = "progress.json"
+ARCHIVE_FILE = "archive.json"  # at the root of a results archive
 # a run on another host whose heartbeat is older than this is taken as interrupted [s]
 STALE_AFTER = 600.0
 
@@ -128,6 +133,7 @@ class RunStore:
 
     def begin(self, key: str, spec: dict) -> Path:
         """Create the folder, write ``spec.json`` (first) and mark the run ``running``."""
+        self.require_writable()
         folder = self.run_dir(key)
         folder.mkdir(parents=True, exist_ok=True)
         old = _read_json(folder / SPEC_FILE)
@@ -156,6 +162,7 @@ class RunStore:
         stop (Ctrl-C, ``SystemExit``) marks the run ``interrupted`` and an exception ``failed``
         with a one-line reason (both re-raised); otherwise :meth:`finish` with the summary.
         """
+        self.require_writable()
         with RunLock(self.run_dir(key), key).acquire(if_busy, on_wait=on_wait):
             if self.state(key) == "done":  # finished by the writer this one waited for
                 return self.summary(key) or {}
@@ -212,6 +219,18 @@ class RunStore:
                 f"store: {str(self.root)!r} holds no runs yet -- run `sleeperstudy run` with --store {self.root} first"
             )
 
+    def is_archive(self) -> bool:
+        """Whether the root is a results archive (``archive.json``: no checkpoints to run from)."""
+        return (self.root / ARCHIVE_FILE).exists()
+
+    def require_writable(self) -> None:
+        """One line (:class:`ResultsError`) for a results archive given as a run store."""
+        if self.is_archive():
+            raise ResultsError(
+                f"store: {str(self.root)!r} is a results archive (no checkpoints to run from) -- run into a run "
+                "store; give the archive to `sleeperstudy report --store` beside it"
+            )
+
     def keys(self) -> list[str]:
         """Every run folder in the store."""
         if not self.root.is_dir():
@@ -238,6 +257,49 @@ class RunStore:
         }
         record.update(extra)
         write_json_atomic(folder / STATUS_FILE, record)
+
+
+class StoreView:
+    """Several run stores (or results archives) read as one, for the report: a run is read from
+    the first store that holds it finished, else from the first store."""
+
+    def __init__(self, roots: list[Path | str]) -> None:
+        if not roots:
+            raise ValueError("StoreView needs at least one store")
+        self.stores = [RunStore(r) for r in roots]
+        self.root = self.stores[0].root
+
+    def _holder(self, key: str) -> RunStore:
+        for store in self.stores:
+            if store.state(key) == "done":
+                return store
+        return self.stores[0]
+
+    def run_dir(self, key: str) -> Path:
+        return self._holder(key).run_dir(key)
+
+    def status(self, key: str) -> dict:
+        return self._holder(key).status(key)
+
+    def state(self, key: str) -> str:
+        return self._holder(key).state(key)
+
+    def summary(self, key: str) -> dict | None:
+        return self._holder(key).summary(key)
+
+    def spec(self, key: str) -> dict | None:
+        return self._holder(key).spec(key)
+
+    def keys(self) -> list[str]:
+        return sorted({k for store in self.stores for k in store.keys()})
+
+    def require_runs(self) -> None:
+        """Every store must exist (a mistyped one is named); at least one must hold runs."""
+        for store in self.stores:
+            if not store.root.is_dir():
+                store.require_runs()
+        if not self.keys():
+            self.stores[0].require_runs()
 
 
 class ProgressWriter:
