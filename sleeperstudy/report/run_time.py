@@ -20,7 +20,8 @@ HOUR = 3600.0
 def run_times(graph, store) -> list[dict[str, Any]]:
     """One row per finished run of ``graph`` in ``store``, in the graph's order: key, phase, bed
     seed, F_max [kN] (loads), own steps (its stages'), wall time and CPU time [s] (None if not
-    counted), threads."""
+    counted), threads, and the host that finished it (runs joined from archives may come from
+    several machines)."""
     rows = []
     for node in graph.order():
         s = store.summary(node.key)
@@ -37,6 +38,7 @@ def run_times(graph, store) -> list[dict[str, Any]]:
                 wall_time=float(s.get("wall_time", math.nan)),
                 cpu_time=None if cpu is None else float(cpu),
                 threads=(s.get("health") or {}).get("threads"),
+                host=store.status(node.key).get("host"),
             )
         )
     return rows
@@ -67,9 +69,9 @@ def run_time_section(rows: list[dict]) -> list[str]:
 
     lines = ["## Run time", ""]
     body = [[r["run"], r["phase"], str(r["seed"]), "" if r["fmax_kN"] is None else _f(r["fmax_kN"], "g"),
-             str(r["steps"]), seconds(r["wall_time"]), seconds(r["cpu_time"]), str(r["threads"] or "")]
-            for r in rows]  # fmt: skip
-    lines += _table(["run", "phase", "bed", "F_max [kN]", "steps", "wall [s]", "CPU [s]", "threads"], body)
+             str(r["steps"]), seconds(r["wall_time"]), seconds(r["cpu_time"]), str(r["threads"] or ""),
+             str(r.get("host") or "")] for r in rows]  # fmt: skip
+    lines += _table(["run", "phase", "bed", "F_max [kN]", "steps", "wall [s]", "CPU [s]", "threads", "host"], body)
     totals = run_time_totals(rows)
     body = []
     for k, t in totals.items():

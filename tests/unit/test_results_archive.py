@@ -4,7 +4,9 @@ the runs, is the report of the whole store; a run never writes into an archive."
 
 from __future__ import annotations
 
+import json
 import shutil
+import socket
 import sys
 from pathlib import Path
 
@@ -111,6 +113,9 @@ def test_a_report_joins_a_store_and_an_archive_each_holding_part_of_the_runs(tmp
     out = cli("report", STUDY, "--store", store, "--store", archive, "--out", tmp_path / "joined")
     assert out.exit_code == 0, out.output
     xr.testing.assert_identical(_results(tmp_path / "joined"), _results(tmp_path / "whole"))
+    timed = json.loads((tmp_path / "joined" / "summary.json").read_text())["run_times"]["runs"]
+    assert {r["run"] for r in timed} == {p.name for p in store.iterdir() if p.is_dir()} | {loads[0]}
+    assert {r["host"] for r in timed} == {socket.gethostname()}  # the archived status keeps the host
 
     only_archive = cli("report", STUDY, "--store", archive, "--out", tmp_path / "partial", "--json")
     assert only_archive.exit_code == 0, only_archive.output

@@ -4,6 +4,7 @@ summary, and sums per phase that say how many runs the CPU sum covers; fake phas
 from __future__ import annotations
 
 import json
+import socket
 import sys
 from pathlib import Path
 
@@ -51,6 +52,7 @@ def test_every_finished_run_gets_its_own_steps_wall_and_cpu_time(timed_store):
         steps, wall, cpu = given[r["run"]]
         assert (r["steps"], r["wall_time"], r["cpu_time"], r["threads"]) == (steps, wall, cpu, 1)
         assert (r["fmax_kN"] is not None) == (r["phase"] == "load")
+        assert r["host"] == socket.gethostname()  # the machine that finished it, from its status
 
 
 def test_the_sums_count_every_wall_time_and_say_how_many_cpu_times_they_hold(timed_store):
