@@ -340,21 +340,21 @@ def stages_for(cfg: RunConfig):
 
 def planned_times(cfg: RunConfig) -> dict[str, float]:
     """Simulated time per bed stage for the ETA [s], an upper estimate where a stage ends on a
-    condition: settling at its longest; a compaction round as one stroke of the start gap plus a
-    stone's size down and back at plate_speed, and with free travel (free_speed above
-    plate_speed) only the last free_margin of every other stroke at plate_speed. Measured rounds
-    took 0.2-0.7 of that (tests/unit/test_bed_eta.py); planning every cycle at the full stroke, as
-    without free travel, put a thesis bed's ETA at 7-12 times its rounds."""
+    condition: settling at its longest; the first compaction round as one stroke of the start
+    gap plus a stone's size down and back at plate_speed, a later round (on a bed already
+    compacted and cut) half that, and with free travel (free_speed above plate_speed) only the
+    last free_margin of every other stroke at plate_speed. Measured rounds took 0.27-0.64 of
+    that (tests/unit/test_bed_eta.py); every cycle planned as a full stroke, as without free
+    travel, put a thesis bed's ETA at 7-19 times its rounds."""
     r, c = cfg.rainfall, cfg.compaction
     depth = c.plate_gap + 2 * max(cfg.clump.radii) * cfg.clump.scale
     stroke = 2 * depth / c.plate_speed
-    round_time = (
-        stroke + c.cycles * 2 * c.free_margin / c.plate_speed if c.free_speed > c.plate_speed else c.cycles * stroke
-    )
+    free = c.free_speed > c.plate_speed
+    margins = c.cycles * 2 * c.free_margin / c.plate_speed
     planned = {"settle": r.settle_max_time, "vibration": r.vib_bursts * (r.vib_burst_time + r.vib_relax),
                "material": c.relax_material, "final-relax": c.relax_final}  # fmt: skip
     for k in range(c.rounds):
-        planned[f"compaction-{k + 1}"] = round_time
+        planned[f"compaction-{k + 1}"] = (stroke / (1 if k == 0 else 2) + margins) if free else c.cycles * stroke
         planned[f"relax-{k + 1}"] = c.relax_before_trim
     if c.void is not None:
         planned["void-relax"] = c.void.relax

@@ -1,6 +1,6 @@
 """The bed's ETA plan for a compaction round (protocols.bed.planned_times) against measured
-rounds: an upper estimate, but within a factor of five, where planning every cycle at the full
-stroke put a thesis bed's run ETA at 9 h for a bed that took about 1 h."""
+rounds: an upper estimate, but within a factor of four, where planning every cycle at the full
+stroke put a thesis bed's run ETA at 9-10 h for a bed that took 79 min."""
 
 import pytest
 
@@ -8,17 +8,18 @@ from sleeperstudy.config.models import preset
 from sleeperstudy.protocols.bed import planned_times
 
 # simulated time of measured compaction rounds [s] (from the beds' series: the stage column)
-MEASURED = {
-    "thesis": [1.555, 0.922],  # seed 1, the centre trim (docs/bed.md "Thesis scale")
-    "small": [0.443, 0.178],  # seed 2 (docs/bed.md "Free plate travel")
-}
+MEASURED = [
+    ("thesis", [1.555, 0.922]),  # seed 1, the centre trim (docs/bed.md "Thesis scale")
+    ("thesis", [1.603, 0.548]),  # seed 3, the thesis trim (bed-673e7502ec2f, docs/thesis.md)
+    ("small", [0.443, 0.178]),  # seed 2 (docs/bed.md "Free plate travel")
+]
 
 
-@pytest.mark.parametrize("name", sorted(MEASURED))
-def test_a_compaction_round_is_planned_above_but_within_five_times_the_measured(name):
+@pytest.mark.parametrize(("name", "rounds"), MEASURED)
+def test_a_compaction_round_is_planned_above_but_within_four_times_the_measured(name, rounds):
     plan = planned_times(preset(name))
-    for k, measured in enumerate(MEASURED[name], start=1):
-        assert measured <= plan[f"compaction-{k}"] <= 5 * measured, (name, k, plan[f"compaction-{k}"])
+    for k, measured in enumerate(rounds, start=1):
+        assert measured <= plan[f"compaction-{k}"] <= 4 * measured, (name, k, plan[f"compaction-{k}"])
 
 
 def test_without_free_travel_every_cycle_is_a_full_stroke():
