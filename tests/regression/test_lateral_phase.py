@@ -136,11 +136,12 @@ def test_study_report_of_push_tests_reads_the_store(pushed, tmp_path):
     finished lateral runs of its graph (cli.study_cmds._lateral_report)."""
     from sleeperstudy.cli.study_cmds import _lateral_report
     from sleeperstudy.study.graph import build_graph
+    from sleeperstudy.study.store import StoreView
 
     root, cfg, summary, _ = pushed
     graph = build_graph([({"seed": 1}, cfg)])
     assert graph.counts() == {"bed": 1, "placement": 1, "load": 0, "lateral": 1}
-    out = _lateral_report(graph, root, tmp_path)
+    out = _lateral_report(graph, StoreView([root]), tmp_path)
     assert list(out["runs"]) == ["bed 1, 0 kN"]
     assert out["runs"]["bed 1, 0 kN"]["resistance_at"] == summary["resistance_at"]
     assert (tmp_path / "lateral.png").exists() and (tmp_path / "lateral.md").exists()
