@@ -1,0 +1,63 @@
+"""What shapes a run outside the kernels has the same bits on every CPU (scene.portable): the
+Jacobi eigensolver agrees with LAPACK to rounding, and the clump template, built without BLAS,
+is bit-identical whichever OpenBLAS kernel and numpy SIMD loops a process is given (with
+``np.linalg.eigh`` and ``@`` its offsets differed between OpenBLAS's Haswell and Sandybridge
+kernels)."""
+
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from sleeperstudy.scene import portable
+
+TEMPLATE_BITS = """
+import hashlib, numpy as np
+from sleeperstudy.config.models import preset
+from sleeperstudy.protocols.bed import template_for
+from sleeperstudy.scene import portable
+t = template_for(preset("thesis"))
+u = np.linspace(0.0, 1.0, 1001)
+data = [t.offsets, t.inertia, np.float64(t.mass), portable.sin(6.3 * u), portable.cos(6.3 * u)]
+print(hashlib.sha256(b"".join(np.ascontiguousarray(a).tobytes() for a in data)).hexdigest())
+"""
+
+
+def test_jacobi_eigenpairs_match_lapack_to_rounding():
+    rng = np.random.default_rng(7)
+    for _ in range(300):
+        m = rng.normal(size=(3, 3))
+        m = m + m.T
+        values, vectors = portable.eigh3(m)
+        scale = np.abs(values).max()
+        np.testing.assert_allclose(values, np.linalg.eigvalsh(m), rtol=0, atol=1e-13 * scale)
+        np.testing.assert_allclose(vectors.T @ m @ vectors, np.diag(values), rtol=0, atol=1e-13 * scale)
+        assert abs(np.linalg.det(vectors) - 1.0) < 1e-13
+
+
+def test_a_diagonal_tensor_keeps_its_axes():
+    values, vectors = portable.eigh3(np.diag([3.0, 1.0, 2.0]))
+    np.testing.assert_array_equal(values, [1.0, 2.0, 3.0])
+    np.testing.assert_array_equal(np.abs(vectors), np.eye(3)[:, [1, 2, 0]])
+
+
+def test_written_out_products_equal_the_blas_ones_to_rounding():
+    rng = np.random.default_rng(3)
+    a, b = rng.normal(size=(5, 3)), rng.normal(size=(3, 4))
+    np.testing.assert_allclose(portable.matmul(a, b), a @ b, rtol=1e-14, atol=1e-15)
+    np.testing.assert_allclose(portable.dot_rows(a, a), (a * a).sum(axis=1), rtol=1e-15)
+
+
+@pytest.mark.parametrize("env", [{"OPENBLAS_CORETYPE": "Prescott"}, {"NPY_DISABLE_CPU_FEATURES": "X86_V3"}])
+def test_the_template_has_the_same_bits_under_another_blas_kernel_or_numpy_loop(env):
+    def bits(extra):
+        run_env = {k: v for k, v in os.environ.items() if k not in ("OPENBLAS_CORETYPE", "NPY_DISABLE_CPU_FEATURES")}
+        out = subprocess.run([sys.executable, "-c", TEMPLATE_BITS], env=run_env | extra, capture_output=True, text=True)
+        if out.returncode and "NPY_DISABLE_CPU_FEATURES" in out.stderr:
+            pytest.skip(f"this CPU has no numpy loop above the baseline to disable: {out.stderr.strip()[-200:]}")
+        assert out.returncode == 0, out.stderr
+        return out.stdout.strip()
+
+    assert bits(env) == bits({})
