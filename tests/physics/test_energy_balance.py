@@ -64,12 +64,10 @@ def test_jostled_heap_closes_its_energy_balance_within_1_percent(damping, mu):
 
 def test_energy_error_of_gas_like_collisions_falls_with_the_time_step():
     """Binary impacts are resolved by ~3 steps at the default safety 0.7, so such a heap's
-    balance closes only to ~20 %; with half the step it closes to 0.56 % (36x) and with an eighth
-    to 0.17 % (another 3.4x), so it is the time step, not the ledger. In between the error does
-    not fall steadily: at a quarter of the step seeds 3-6 give 0.05-0.7 %, the scatter of a
-    chaotic gas, so the test compares steps a factor 4 apart there."""
-    errors = [abs(_balance(_heap(mu=0.0, safety=s), 0.15)["relative_error"]) for s in (0.7, 0.35, 0.0875)]
-    assert errors[0] > 10 * errors[1] > 20 * errors[2], errors
+    balance closes only to ~20 %; the leapfrog error falls at least 3x per halving of dt
+    (measured 15x and 4.7x), so it is the time step, not the ledger."""
+    errors = [abs(_balance(_heap(mu=0.0, safety=s), 0.15)["relative_error"]) for s in (0.7, 0.35, 0.175)]
+    assert errors[0] > 3 * errors[1] > 9 * errors[2], errors
 
 
 def test_viscous_dissipation_converges_at_first_order_in_dt():

@@ -1,8 +1,8 @@
-"""What shapes a run outside the kernels has the same bits on every CPU (scene.portable): the
-Jacobi eigensolver agrees with LAPACK to rounding, and the clump template, built without BLAS,
-is bit-identical whichever OpenBLAS kernel and numpy SIMD loops a process is given (with
-``np.linalg.eigh`` and ``@`` its offsets differed between OpenBLAS's Haswell and Sandybridge
-kernels)."""
+"""scene.portable, arithmetic with the same bits on every CPU: the Jacobi eigensolver agrees with
+LAPACK to rounding, and an inertia tensor's eigenpairs, written-out products and the C library's
+sin and cos are bit-identical whichever OpenBLAS kernel and numpy SIMD loops a process is given
+(``np.linalg.eigh`` and ``@`` on the thesis clump's tensor are not: its offsets differed between
+OpenBLAS's Haswell and Sandybridge kernels on one machine)."""
 
 import os
 import subprocess
@@ -13,14 +13,14 @@ import pytest
 
 from sleeperstudy.scene import portable
 
-TEMPLATE_BITS = """
+PORTABLE_BITS = """
 import hashlib, numpy as np
-from sleeperstudy.config.models import preset
-from sleeperstudy.protocols.bed import template_for
 from sleeperstudy.scene import portable
-t = template_for(preset("thesis"))
+d = np.array([[-0.0153, -0.0019, 0.0], [0.0200, -0.0093, 0.0], [0.0107, 0.0196, 0.0]])
+tensor = sum(np.eye(3) * (dk * dk).sum() - np.outer(dk, dk) for dk in d)
+values, axes = portable.eigh3(tensor)
 u = np.linspace(0.0, 1.0, 1001)
-data = [t.offsets, t.inertia, np.float64(t.mass), portable.sin(6.3 * u), portable.cos(6.3 * u)]
+data = [values, axes, portable.matmul(d, axes), portable.sin(6.3 * u), portable.cos(6.3 * u)]
 print(hashlib.sha256(b"".join(np.ascontiguousarray(a).tobytes() for a in data)).hexdigest())
 """
 
@@ -51,10 +51,10 @@ def test_written_out_products_equal_the_blas_ones_to_rounding():
 
 
 @pytest.mark.parametrize("env", [{"OPENBLAS_CORETYPE": "Prescott"}, {"NPY_DISABLE_CPU_FEATURES": "X86_V3"}])
-def test_the_template_has_the_same_bits_under_another_blas_kernel_or_numpy_loop(env):
+def test_the_same_bits_under_another_blas_kernel_or_numpy_loop(env):
     def bits(extra):
         run_env = {k: v for k, v in os.environ.items() if k not in ("OPENBLAS_CORETYPE", "NPY_DISABLE_CPU_FEATURES")}
-        out = subprocess.run([sys.executable, "-c", TEMPLATE_BITS], env=run_env | extra, capture_output=True, text=True)
+        out = subprocess.run([sys.executable, "-c", PORTABLE_BITS], env=run_env | extra, capture_output=True, text=True)
         if out.returncode and "NPY_DISABLE_CPU_FEATURES" in out.stderr:
             pytest.skip(f"this CPU has no numpy loop above the baseline to disable: {out.stderr.strip()[-200:]}")
         assert out.returncode == 0, out.stderr
