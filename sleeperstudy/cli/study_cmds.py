@@ -293,7 +293,7 @@ def archive_command(
     json: JsonOpt = False,
 ) -> None:
     """Copy a study's finished runs into a results archive without checkpoints and with frames cut to the
-    sleeper's contacts (kB to a few MB per run): `report --store RUNS --store ARCHIVE` reads both."""
+    sleeper's contacts (0.35 MB for a thesis-scale bed): `report --store RUNS --store ARCHIVE` reads both."""
     from ..study.archive import archive_runs
     from ..study.store import RunStore
 
