@@ -129,9 +129,9 @@ def run_command(
     runs = RunStore(store)
     states = plan(graph, runs)
     counts = graph.counts()
-    if not dry_run and emit_slurm is None and runs.is_archive():
+    if not dry_run and emit_slurm is None:
         try:
-            runs.require_writable()
+            runs.require_writable()  # a results archive has no checkpoints to run from
         except ValueError as err:
             _fail(str(err))
     if dry_run:
