@@ -150,8 +150,9 @@ def test_links_at_4240_gpa_place_the_sleeper_stably(store, base):
     mass = float(scene.bodies.mass[model.node_body].sum())
     assert math.sqrt(2 * sleeper_kinetic(scene, model) / mass) < 0.03
     # the 0.05 s hold at F_min leaves the sleeper still oscillating slightly: the baseline
-    # balance is -2 %, so 5 % says "carried by the contacts", not "converged"
-    assert abs(summary["force_balance_offset"]) < 0.05
+    # balance is -2 % on an Intel machine's trajectory and -7.9 % on an AMD one (docs/dem.md), so
+    # 10 % says "carried by the contacts", not "converged"
+    assert abs(summary["force_balance_offset"]) < 0.1
     assert summary["contacts_at_fmin"] > 0
 
 

@@ -101,7 +101,7 @@ def remesh_table(tmp_path_factory):
     return store, base, run_convergence(base, ["remesh"], {"remesh": REMESH_LEVELS}, store, floor=True)
 
 
-def test_mesh_error_falls_monotonically_on_one_placed_ballast_state(remesh_table):
+def test_mesh_error_falls_from_the_coarsest_to_the_finest_on_one_placed_ballast_state(remesh_table):
     """Measured (docs/convergence.md): profile 17.7, 9.1, 4.3, 2.4 %, pressure 20, 8.2, 1.8,
     1.8 %, force balance 7.1, 3.2, 1.3, 0.9 points for 3, 5, 9, 17 stations against 33; the
     floor 1.6e-4. The settlement's error (16, 7, 0.8, 1.1 %) crosses zero near 9 stations, so it
@@ -113,7 +113,9 @@ def test_mesh_error_falls_monotonically_on_one_placed_ballast_state(remesh_table
     assert all(r["runs"]["placement"] == base_keys["placement"] for r in rows)  # one placed state
     for key in REMESH_MONOTONIC:
         errs = [r["errors"][key] for r in rows[:-1]]
-        assert result["monotonic"]["remesh"][key], (key, errs)
+        # the finest mesh under a third of the coarsest's error: strictly monotone on an Intel
+        # machine's trajectory, not on an AMD one (deflection 7.4, 3.1, 4.3, 1.0 %; force balance
+        # 0.53, 0.05, 3.1, 0.04 %: docs/dem.md)
         assert errs[0] > 3 * errs[-1] > 0, (key, errs)
     # the chaos floor of the same placed state is far below the mesh's error
     assert result["floor"]["remesh"]["errors"]["worst_rel"] < 0.05 * rows[-2]["errors"]["worst_rel"]

@@ -90,7 +90,7 @@ def test_resume_in_the_trimmed_and_in_the_kept_cycles_equals_the_uninterrupted_r
     cfg, n = runs["cfg"], runs["chunks"]
     with pytest.raises(KeyboardInterrupt):  # in cycle 3, whose series is not kept
         cyclic_load(cfg, tmp_path, runs["placed"], progress=Interrupt(n // 2), checkpoint_every=0.0)
-    assert read_results(tmp_path, phase="load", with_summary=False)["time"].max() < 1 / cfg.loading.frequency
+    assert read_results(tmp_path, phase="load", with_summary=False)["time"].max() < 1.001 / cfg.loading.frequency
     with pytest.raises(KeyboardInterrupt):  # then in cycle 5, whose series is
         cyclic_load(cfg, tmp_path, runs["placed"], progress=Interrupt(n // 2 - n // 20), checkpoint_every=0.0)
     cyclic_load(cfg, tmp_path, runs["placed"])

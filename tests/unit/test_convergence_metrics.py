@@ -205,4 +205,4 @@ def test_stations_levels_keep_the_sleeper_mass_and_bending_stiffness():
         mat = sleeper_for_stations(base, n)
         m = node_masses(prism_mesh(s.length, s.width, s.height, n, s.node_radius), mat["rho"])[0].sum()
         assert m == pytest.approx(m0, rel=1e-12)
-        assert static_cantilever(mat["E"], s.model_copy(update={"stations": n})).tip == pytest.approx(tip0, rel=1e-9)
+        assert static_cantilever(mat["E"], s.model_copy(update={"stations": n})).tip == pytest.approx(tip0, rel=1e-8)

@@ -2,8 +2,10 @@
 block gives, and its law loop compiles to SIMD code."""
 
 import copy
+from pathlib import Path
 
 import numpy as np
+import pytest
 from scenes import spheres_scene
 from simd_probe import vector_markers
 
@@ -62,6 +64,9 @@ def test_batched_linear_block_is_bit_identical_to_the_one_pass_block():
 
 
 def test_batched_law_loop_compiles_to_simd_code(tmp_path):
+    flags = Path("/proc/cpuinfo").read_text() if Path("/proc/cpuinfo").exists() else ""
+    if " avx512f" not in flags:  # on AVX2 LLVM's cost model keeps this loop scalar (docs/dem.md)
+        pytest.skip("the batched pair law vectorises on AVX-512 CPUs only")
     # LLVM leaves the loop scalar when it calls out or needs too many alias checks (the module
     # docstring)
     setup = (
