@@ -16,7 +16,7 @@ from ..config.phases import phase_spec
 from ..errors import SleeperstudyError
 from ..io.results import read_results
 from ..report.convergence_metrics import key_outputs
-from ..study.graph import ID_LENGTH, canonical_json, run_id
+from ..study.graph import ID_LENGTH, TRAJECTORY_REVISION, canonical_json, run_id
 from ..study.store import RunStore
 from .plan import SCOPES, ConvergenceError, Level
 
@@ -64,7 +64,13 @@ def ensure_level(level: Level, store, log=lambda s: None) -> dict[str, str]:
     cfg = level.config
     up = level.upstream or cfg
     specs = {
-        ph: {"phase": ph, "run_id": keys[ph].split("-", 1)[1], "parent": keys.get(parent), "spec": phase_spec(c, ph)}
+        ph: {
+            "phase": ph,
+            "run_id": keys[ph].split("-", 1)[1],
+            "parent": keys.get(parent),
+            "revision": TRAJECTORY_REVISION,
+            "spec": phase_spec(c, ph),
+        }
         for ph, parent, c in (("bed", None, up), ("placement", "bed", up), ("load", "placement", cfg))
     }
     if keys["load"] != chain_keys(cfg)["load"]:

@@ -100,7 +100,7 @@ def make_links(node_pos, node_quat, node_body, pairs, E, nu, R, coh_n=1e99, coh_
     if (L0 <= 0).any():
         raise ValueError(f"zero-length links {np.flatnonzero(L0 <= 0)[:10].tolist()}")
     n = d / L0[:, None]
-    I = np.pi * R**4 / 4.0
+    I = np.pi * ((R * R) * (R * R)) / 4.0  # not numpy power: its loop depends on the CPU
     G = E / (2.0 * (1.0 + nu))
     e_i = np.array([_rot_inv_np(node_quat[i], v) for i, v in zip(a, n)]).reshape(nl, 3)
     e_j = np.array([_rot_inv_np(node_quat[j], v) for j, v in zip(b, n)]).reshape(nl, 3)
@@ -118,7 +118,7 @@ def make_links(node_pos, node_quat, node_body, pairs, E, nu, R, coh_n=1e99, coh_
         bj=np.ascontiguousarray(node_body[b], np.int64),
         L0=L0,
         kn=E * area / L0,
-        ks=12.0 * E * I / L0**3,
+        ks=12.0 * E * I / (L0 * L0 * L0),  # not numpy power: its loop depends on the CPU
         kr=E * I / L0,
         ktw=G * 2.0 * I / L0,
         e_i=e_i,
@@ -164,7 +164,7 @@ def _rot_inv_np(q, v):
             [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
         ]
     )
-    return R.T @ v
+    return (R * np.asarray(v, float)[:, None]).sum(axis=0)  # R.T @ v without BLAS: any CPU, same bits
 
 
 @jit

@@ -41,7 +41,7 @@ def clump_count(cfg: RunConfig) -> int:
     """N = ceil(overfill * solid_fraction * L * W * H_target / V_clump): enough clumps that
     the compacted bed overfills the target height before trimming."""
     tpl = template_for(cfg)
-    v_clump = float((4.0 / 3.0 * np.pi * tpl.radii**3).sum())
+    v_clump = float((4.0 / 3.0 * np.pi * (tpl.radii * tpl.radii * tpl.radii)).sum())
     r = cfg.rainfall
     return math.ceil(r.overfill * r.solid_fraction * cfg.box.length * cfg.box.width * r.target_height / v_clump)
 

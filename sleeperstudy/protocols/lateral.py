@@ -57,7 +57,7 @@ def rain_crib(scene, model, cfg: RunConfig, rng: np.random.Generator) -> dict:
     enough that random placement reaches at most 25 % solid. Returns what was done."""
     lat, r, b = cfg.lateral, cfg.rainfall, cfg.ballast
     tpl = template_for(cfg)
-    v_clump = float((4.0 / 3.0 * np.pi * tpl.radii**3).sum())
+    v_clump = float((4.0 / 3.0 * np.pi * (tpl.radii * tpl.radii * tpl.radii)).sum())
     r_max = float(tpl.radii.max())
     hl, hw, _, z_top = sleeper_box(scene, model)
     z_fill = z_top - lat.crib_below_top

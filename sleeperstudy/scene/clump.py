@@ -4,6 +4,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import portable
+
 # thesis table 2 (scaled Suhr et al. stone, major axis 72 mm) [m]
 THESIS_RADII = (0.0196875, 0.0163125, 0.0140625)
 
@@ -44,21 +46,21 @@ def rigid_template(radii, offsets, density: float) -> ClumpTemplate:
     """Mass, centre and principal inertia of non-overlapping member spheres.
 
     I = sum_k [ (2/5) m_k r_k^2 1 + m_k (|d_k|^2 1 - d_k d_k^T) ], d_k from the centre of
-    mass; diagonalised, members expressed in the principal frame (right-handed).
+    mass; diagonalised, members expressed in the principal frame (right-handed). Computed
+    without BLAS or LAPACK (scene.portable): the same bits on every CPU.
     """
     radii = np.asarray(radii, float)
     offsets = np.asarray(offsets, float)
-    masses = density * 4.0 / 3.0 * np.pi * radii**3
+    masses = density * 4.0 / 3.0 * np.pi * (radii * radii * radii)  # not numpy power: its loop depends on the CPU
     mass = float(masses.sum())
     com = (masses[:, None] * offsets).sum(axis=0) / mass
     d = offsets - com
     tensor = np.zeros((3, 3))
     for mk, rk, dk in zip(masses, radii, d):
-        tensor += 0.4 * mk * rk**2 * np.eye(3) + mk * (dk @ dk * np.eye(3) - np.outer(dk, dk))
-    moments, axes = np.linalg.eigh(tensor)
-    if np.linalg.det(axes) < 0:
-        axes[:, 2] *= -1.0
-    return ClumpTemplate(radii=radii, offsets=d @ axes, mass=mass, inertia=moments)
+        dd = float(dk[0] * dk[0] + dk[1] * dk[1] + dk[2] * dk[2])
+        tensor += 0.4 * mk * rk**2 * np.eye(3) + mk * (dd * np.eye(3) - np.outer(dk, dk))
+    moments, axes = portable.eigh3(tensor)
+    return ClumpTemplate(radii=radii, offsets=portable.matmul(d, axes), mass=mass, inertia=moments)
 
 
 def thesis_template(density: float = 2660.0, scale: float = 1.0, radii=THESIS_RADII) -> ClumpTemplate:

@@ -232,7 +232,9 @@ def diagnose(scene: Scene) -> Diagnostics:
     ep, cp = diagnostics.pair_energy_and_count(scene.spheres, scene.pairs, scene.mats, scene.laws)
     ew, cw = diagnostics.wall_energy_and_count(scene.spheres, scene.walls, scene.mats, scene.laws)
     g = scene.params[[P_GX, P_GY, P_GZ]]
-    pot = -float(b.mass @ (b.pos @ g)) if b.mass.size else 0.0
+    # written out, not BLAS (whose kernel, and last bits, depend on the CPU)
+    height = b.pos[:, 0] * g[0] + b.pos[:, 1] * g[1] + b.pos[:, 2] * g[2]
+    pot = -float(np.sum(b.mass * height)) if b.mass.size else 0.0
     vmax = float(np.sqrt((b.vel**2).sum(axis=1)).max()) if b.mass.size else 0.0
     return Diagnostics(
         scene.time, int(scene.step[0]), et + er, er, ep + ew, pot, int(cp), int(cw), float(scene.params[P_DT]), vmax

@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import portable
+
 
 def ballast_frame(scene) -> dict[str, np.ndarray]:
     """Arrays of ``scene`` named as in ``io.schema.FRAME_ARRAYS`` (sleeper arrays excluded)."""
@@ -39,7 +41,7 @@ def _wall_contacts(scene) -> dict[str, np.ndarray]:
     # the wall kernels leave zero force where a sphere does not touch (or the wall is off)
     touching = np.any(w.sphere_force != 0.0, axis=2) & (w.active[None, :] != 0)
     s, k = np.nonzero(touching)
-    distance = np.einsum("ij,ij->i", sp.pos[s] - w.pos[k], w.normal[k])
+    distance = portable.dot_rows(sp.pos[s] - w.pos[k], w.normal[k])
     return dict(
         wall_contact=np.stack([s, k], axis=1).astype(np.int32),
         wall_contact_force=w.sphere_force[s, k].copy(),

@@ -5,11 +5,10 @@ numpy picks its ufunc loops at run time by CPU: on AVX-512 machines ``sin``, ``c
 from the C library used elsewhere; its matrix products and ``linalg`` run the OpenBLAS kernel
 chosen for the CPU (measured here: the clump template's offsets differ in their last bits
 between OpenBLAS's Haswell and Sandybridge kernels). One such bit in a clump's shape or a
-stone's orientation grows into a different bed. These functions give the same bits on any
-CPU: the C library's functions element by element (the kernels call the same ones), products
-written out as multiplies and adds in a fixed order, and a 3 x 3 symmetric eigensolver by Jacobi
-rotations in Python floats. The run does not use them yet: where they belong and why they are
-not wired in is in docs/dem.md "Parallelism and determinism".
+stone's orientation grows into a different bed. Whatever shapes a run's state outside the
+numba kernels is therefore computed here: the C library's functions element by element (the
+kernels call the same ones), products written out as multiplies and adds in a fixed order, and
+the 3 x 3 inertia tensor diagonalised by Jacobi rotations in Python floats.
 """
 
 from __future__ import annotations

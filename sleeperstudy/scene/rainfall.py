@@ -6,6 +6,7 @@ import numpy as np
 
 from ..dem.packing import grid_for, place_candidates
 from ..errors import SleeperstudyError
+from . import portable
 from .clump import ClumpTemplate
 
 
@@ -18,9 +19,8 @@ def random_quaternions(rng: np.random.Generator, n: int) -> np.ndarray:
     u1, u2, u3 = rng.random((3, n))
     a = np.sqrt(1.0 - u1)
     b = np.sqrt(u1)
-    return np.column_stack(
-        [a * np.sin(2 * np.pi * u2), a * np.cos(2 * np.pi * u2), b * np.sin(2 * np.pi * u3), b * np.cos(2 * np.pi * u3)]
-    )
+    t2, t3 = 2 * np.pi * u2, 2 * np.pi * u3  # the C library's sin and cos: the same bits on every CPU
+    return np.column_stack([a * portable.sin(t2), a * portable.cos(t2), b * portable.sin(t3), b * portable.cos(t3)])
 
 
 def rain_clumps(
@@ -35,7 +35,7 @@ def rain_clumps(
     lo = np.asarray(lo, float)
     hi = np.asarray(hi, float)
     vol = float(np.prod(hi - lo))
-    solid = n * float((4.0 / 3.0 * np.pi * template.radii**3).sum())
+    solid = n * float((4.0 / 3.0 * np.pi * (template.radii * template.radii * template.radii)).sum())
     if solid > 0.3 * vol:
         raise PackingError(
             f"rainfall: {n} clumps fill {solid / vol:.0%} of the {vol:.3g} m3 cuboid; "

@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..dem.contact.sleeper_features import F_EDGE, F_FACE, F_NODE
+from ..scene import portable
 from .model import SleeperModel
 
 
@@ -43,7 +44,7 @@ def facet_pressure(scene, model: SleeperModel, table: dict | None = None) -> np.
     table = model.contact_table() if table is None else table
     facets = model.mesh.facets
     load = np.zeros(facets.shape[0])
-    normal_force = np.einsum("ij,ij->i", table["force"], table["normal"])  # > 0 in compression
+    normal_force = portable.dot_rows(table["force"], table["normal"])  # > 0 in compression
     for key, fn in zip(table["feature"].tolist(), normal_force.tolist()):
         kind, ident = key % 4, key // 4
         if kind == F_FACE:

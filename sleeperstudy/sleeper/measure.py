@@ -30,6 +30,7 @@ from ..config.models import gap_range, seat_x
 from ..dem.links import load_signal
 from ..dem.load_table import group_force
 from ..dem.state import SIG_MODE, SIG_TABLE
+from ..scene import portable
 from .mesh import station_nodes
 
 
@@ -143,7 +144,7 @@ def sleeper_sample(scene, model, cfg) -> dict:
         area = float((np.pi * np.clip(2 * r * d - d * d, 0, None)).sum()) / (s.length * s.width)
     loaded = stones = 0
     if fz.size:
-        f_n = np.einsum("ij,ij->i", table["force"], table["normal"])  # on the sleeper, along sphere -> sleeper
+        f_n = portable.dot_rows(table["force"], table["normal"])  # on the sleeper, along sphere -> sleeper
         loaded = int((f_n > 0.0).sum())
         stones = int(np.unique(scene.spheres.body[table["sphere"]]).size)
     return dict(

@@ -14,6 +14,7 @@ isotropic, ``(2/5) m R^2``.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -285,7 +286,8 @@ def from_triangles(
     if v.shape[0] == 0:
         raise MeshError(f"{where}: no vertices")
     if tol is None:
-        tol = 1e-9 * float(np.linalg.norm(np.ptp(v, axis=0)))
+        extent = np.ptp(v, axis=0)  # its length written out: a 1-D norm is a BLAS dot
+        tol = 1e-9 * math.sqrt(float(extent[0] ** 2 + extent[1] ** 2 + extent[2] ** 2))
     for name, arr in (("triangle", tri), ("edge", ed)):
         if arr.size and (arr.min() < 0 or arr.max() >= v.shape[0]):
             raise MeshError(f"{where}: a {name} refers to a vertex outside 1..{v.shape[0]}")

@@ -16,6 +16,7 @@ import numpy as np
 from ..dem.contact.sleeper import sleeper_contacts
 from ..dem.integrate import update_omega
 from ..dem.state import P_DT, Bodies
+from ..scene import portable
 from .mesh import SleeperMesh
 from .model import SleeperModel, add_sleeper, rebuild_coupled, seat_loads
 
@@ -24,7 +25,7 @@ def quat_to_rotvec(q: np.ndarray) -> np.ndarray:
     """(n, 4) unit quaternions (w, x, y, z) -> (n, 3) rotation vectors (shortest rotation)."""
     q = q * np.where(q[:, :1] < 0, -1.0, 1.0)
     s = np.linalg.norm(q[:, 1:], axis=1)
-    angle = 2.0 * np.arctan2(s, q[:, 0])
+    angle = 2.0 * portable.arctan2(s, q[:, 0])  # the C library's: the same bits on every CPU
     scale = np.where(s > 1e-300, angle / np.where(s > 1e-300, s, 1.0), 2.0)
     return q[:, 1:] * scale[:, None]
 
@@ -32,8 +33,8 @@ def quat_to_rotvec(q: np.ndarray) -> np.ndarray:
 def rotvec_to_quat(v: np.ndarray) -> np.ndarray:
     angle = np.linalg.norm(v, axis=1)
     half = 0.5 * angle
-    k = np.where(angle > 1e-300, np.sin(half) / np.where(angle > 1e-300, angle, 1.0), 0.5)
-    return np.column_stack([np.cos(half), v * k[:, None]])
+    k = np.where(angle > 1e-300, portable.sin(half) / np.where(angle > 1e-300, angle, 1.0), 0.5)
+    return np.column_stack([portable.cos(half), v * k[:, None]])
 
 
 def _edge_key(p: np.ndarray, centre: np.ndarray) -> np.ndarray:

@@ -27,7 +27,7 @@ def link_stiffness_values(mesh: SleeperMesh, E: float, nu: float):
     L0 = mesh.link_lengths()
     I = math.pi * R**4 / 4.0
     G = E / (2.0 * (1.0 + nu))
-    return E * math.pi * R**2 / L0, 12.0 * E * I / L0**3, E * I / L0, G * 2.0 * I / L0
+    return E * math.pi * R**2 / L0, 12.0 * E * I / (L0 * L0 * L0), E * I / L0, G * 2.0 * I / L0
 
 
 def _skew(n):

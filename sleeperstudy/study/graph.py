@@ -1,9 +1,11 @@
 """Run ids and the run graph bed -> placement -> load, deduplicated by phase hash.
 
-A run's id is ``sha256(canonical JSON of {"phase": phase, "spec": phase_spec(config, phase)})``
-cut to 12 hex digits. ``phase_spec`` (``sleeperstudy.config.phases``) holds only what a phase
-depends on, so every placement on a bed shares one bed run and every F_max on a placement
-shares one placement run.
+A run's id is ``sha256(canonical JSON of {"phase": phase, "revision": TRAJECTORY_REVISION,
+"spec": phase_spec(config, phase)})`` cut to 12 hex digits. ``phase_spec``
+(``sleeperstudy.config.phases``) holds only what a phase depends on, so every placement on a bed
+shares one bed run and every F_max on a placement shares one placement run. The revision names
+the code's trajectories: it goes up when the same spec gives a different run, so a store never
+resumes or reuses a run that this code would not have made.
 """
 
 from __future__ import annotations
@@ -17,6 +19,9 @@ from ..config.models import RunConfig
 from ..config.phases import CHAINS, PHASES, last_phase, phase_spec
 
 ID_LENGTH = 12
+# 0 (no key in the hash): until 17 Dec 2026, beds depended on the CPU type (numpy's and OpenBLAS's
+# CPU-dispatched loops); 1: scene.portable, the same bits on every x86-64 CPU with FMA.
+TRAJECTORY_REVISION = 1
 
 
 def canonical_json(obj: Any) -> str:
@@ -26,7 +31,7 @@ def canonical_json(obj: Any) -> str:
 
 def run_id(config: RunConfig, phase: str) -> str:
     """Short hash naming the ``phase`` run of ``config`` (12 hex digits of sha256)."""
-    payload = canonical_json({"phase": phase, "spec": phase_spec(config, phase)})
+    payload = canonical_json({"phase": phase, "revision": TRAJECTORY_REVISION, "spec": phase_spec(config, phase)})
     return hashlib.sha256(payload.encode("ascii")).hexdigest()[:ID_LENGTH]
 
 
@@ -61,11 +66,12 @@ class RunNode:
 
     @property
     def spec(self) -> dict:
-        """What ``spec.json`` holds: phase, id, parent and the phase spec."""
+        """What ``spec.json`` holds: phase, id, parent, trajectory revision and the phase spec."""
         return {
             "phase": self.phase,
             "run_id": self.run_id,
             "parent": self.parent,
+            "revision": TRAJECTORY_REVISION,
             "spec": phase_spec(self.config, self.phase),
         }
 

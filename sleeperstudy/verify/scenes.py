@@ -28,7 +28,7 @@ def spheres_scene(pos, radius, mats, mat=None, walls=(), gravity=(0, 0, -9.81), 
     mats = np.asarray(mats, float).reshape(-1, 4)
     mat = np.zeros(n, np.int64) if mat is None else np.asarray(mat, np.int64)
     rho = mats[mat, M_RHO]
-    mass = rho * 4.0 / 3.0 * np.pi * radius**3
+    mass = rho * 4.0 / 3.0 * np.pi * (radius * radius * radius)  # not numpy power: its loop depends on the CPU
     inertia = np.repeat((0.4 * mass * radius**2)[:, None], 3, axis=1)
     bodies = make_bodies(pos, mass, inertia, first_sphere=np.arange(n + 1))
     spheres = make_spheres(np.arange(n), np.zeros((n, 3)), radius, mat)
@@ -50,7 +50,7 @@ def plate(nx=7, ny=5, a=0.05, fold_deg=0.0, fold_at=3, flip=False, radius=0.006)
     xs = np.arange(nx) * a
     ys = np.arange(ny) * a
     X, Y = np.meshgrid(xs, ys, indexing="ij")
-    Z = np.tan(math.radians(fold_deg)) * np.abs(X - fold_at * a)
+    Z = math.tan(math.radians(fold_deg)) * np.abs(X - fold_at * a)
     nodes = np.column_stack([X.ravel(), Y.ravel(), Z.ravel()])
     tris = []
     for i in range(nx - 1):

@@ -15,6 +15,7 @@ import hashlib
 import json
 import math
 import re
+import warnings
 
 import numpy as np
 import pytest
@@ -134,7 +135,11 @@ def test_links_10x_stiffer_shorten_the_step_by_sqrt10(base):
 
 
 def test_links_at_4240_gpa_place_the_sleeper_stably(store, base):
-    cfg = config(sleeper__internal__E=4240e9)
+    # held 0.15 s at F_min, not the tiny preset's 0.05 s: after 0.05 s the sleeper still rings
+    # on its few contacts and the balance at that instant was -2 %, -7.9 % and -13.9 % on three
+    # trajectories of the same physics (Intel and AMD before scene.portable, and after it);
+    # after 0.15 s it is -0.43 % (0.30 s: -0.71 %), so it can be asked to close
+    cfg = config(sleeper__internal__E=4240e9, placement__hold_time=0.15)
     summary, key = run_phase("placement", cfg, store, quiet=True)
     scene, model = final_state(store / key)
     base_summary, base_dir = base["placement"]
@@ -146,13 +151,10 @@ def test_links_at_4240_gpa_place_the_sleeper_stably(store, base):
     assert base_scene.dt_info[2] / scene.dt_info[2] == pytest.approx(math.sqrt(10.0), rel=0.02)
     assert summary["health"]["peak_overlap_ratio"] < cfg.numerics.max_overlap
     # no vibration left: the rms node speed sqrt(2 KE / M) is the slow creep under F_min
-    # after the 0.05 s hold (1.3 cm/s with 424 GPa links), bounded here by 3 cm/s
+    # after the hold (1.3 cm/s with 424 GPa links after 0.05 s), bounded here by 3 cm/s
     mass = float(scene.bodies.mass[model.node_body].sum())
     assert math.sqrt(2 * sleeper_kinetic(scene, model) / mass) < 0.03
-    # the 0.05 s hold at F_min leaves the sleeper still oscillating slightly: the baseline
-    # balance is -2 % on an Intel machine's trajectory and -7.9 % on an AMD one (docs/dem.md), so
-    # 10 % says "carried by the contacts", not "converged"
-    assert abs(summary["force_balance_offset"]) < 0.1
+    assert abs(summary["force_balance_offset"]) < 0.02  # the contacts carry F_min and the weight
     assert summary["contacts_at_fmin"] > 0
 
 
@@ -456,6 +458,9 @@ def test_instability_that_appears_later_is_stopped_and_the_last_good_checkpoint_
     assert all(np.isfinite(v).all() for v in series.values())
     assert series["time"].max() <= scene.time + 1e-12
 
-    with pytest.warns(StabilityWarning), pytest.raises(InstabilityError) as again:
+    # the resumed run (a new scene) need not warn again: it warns only if a rebuild between the
+    # saved state and the failure finds the limit below the fixed step (one trajectory had none)
+    with warnings.catch_warnings(), pytest.raises(InstabilityError) as again:
+        warnings.simplefilter("ignore", StabilityWarning)
         prepare_bed(cfg, tmp_path, checkpoint_every=0.0)
     assert str(again.value) == str(err.value)

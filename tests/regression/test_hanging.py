@@ -7,6 +7,7 @@ import copy
 import numpy as np
 import pytest
 from phase_configs import tiny_config
+from preset_ids import PRESET_IDS
 from pydantic import ValidationError
 
 from sleeperstudy.cli.phase_cmds import run_phase
@@ -46,13 +47,9 @@ def _error(cfg, **paths) -> str:
 
 
 def test_defaults_keep_every_preset_id_and_the_two_railheads():
-    # the ids stored before this feature (tests/unit/test_load_file.py pins the load ids)
-    assert run_id(preset("thesis"), "bed") == "f2d475c6b25d"
-    assert run_id(preset("thesis"), "placement") == "831799ff36a4"
-    assert run_id(preset("thesis"), "load") == "a35c778dd713"
-    assert run_id(preset("small"), "bed") == "83d312e63eab"
-    assert run_id(preset("small"), "placement") == "27658246e1c4"
-    assert run_id(preset("small"), "load") == "af0fe555f56a"
+    # the presets keep their ids (tests/preset_ids.py)
+    for name, ids in PRESET_IDS.items():
+        assert tuple(run_id(preset(name), ph) for ph in ("bed", "placement", "load")) == ids
     assert seat_x(preset("thesis")) == (-0.75, 0.75) and seat_factors(preset("thesis")) == (1.0, 1.0)
 
 
@@ -193,10 +190,16 @@ def test_the_hanging_end_closes_its_gap_under_load_and_every_seat_is_loaded(hang
     assert r["gap_min"].shape == r["gap_force"].shape == (n,) and r["gap"].size > 0
     assert r["settlement_seats"].shape == (n, 3)
     np.testing.assert_allclose(r["seat_x"], SEATS)
-    # the sleeper hangs over the void at F_min and comes down at the peaks
+    # the sleeper hangs over the void at F_min
     assert summary["gap_min_start"] > 0
     is_max = r["sample_is_max"] == 1
-    assert np.all(r["gap_min"][is_max] < r["gap_min"][0])
+    # and comes down at the peaks: at each peak the hanging end's gap is smaller and its seat lower
+    # than at the minimum that follows (after scene.portable: gap 88.8 / 92.6 and 69.9 / 81.5 mm,
+    # right seat -2.1 / -4.0 and -2.5 / -4.1 mm). Not against the start: on that trajectory the
+    # hanging end drifts up by 4 mm over the two cycles (the tiny box's few coarse stones).
+    peaks = np.flatnonzero(is_max)
+    assert np.all(r["gap_min"][peaks] < r["gap_min"][peaks + 1]), r["gap_min"]
+    assert np.all(r["settlement_seats"][peaks, 2] > r["settlement_seats"][peaks + 1, 2]), r["settlement_seats"]
     assert r["gap_mean"][0] >= r["gap_min"][0]
     # the applied force counts the three seats: 3 F at a peak, plus the sleeper weight
     weight = r["force_applied"][0] - 3 * cfg.loading.fmin

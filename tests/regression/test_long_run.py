@@ -6,6 +6,7 @@ short run stores what it stored before the change."""
 import numpy as np
 import pytest
 from phase_configs import tiny_config
+from preset_ids import PRESET_IDS
 from stored_arrays import stored_arrays
 
 from sleeperstudy.cli.phase_cmds import run_phase
@@ -120,7 +121,7 @@ def test_a_short_run_keeps_its_id_and_stores_every_row(runs, tmp_path):
 
 def test_series_cycles_enters_the_run_id_only_where_it_trims():
     ten = preset("thesis")
-    assert run_id(ten, "load") == "a35c778dd713"  # the stored thesis id (tests/unit/test_load_file.py)
+    assert run_id(ten, "load") == PRESET_IDS["thesis"][2]
 
     def with_loading(cfg, **kw):
         d = cfg.model_dump()

@@ -7,6 +7,7 @@ import copy
 import numpy as np
 import pytest
 from phase_configs import tiny_config
+from preset_ids import PRESET_IDS
 from pydantic import ValidationError
 
 from sleeperstudy.config.field_errors import format_validation_error
@@ -29,8 +30,7 @@ from sleeperstudy.scene.contact_laws import law_table_for
 from sleeperstudy.study.graph import run_id
 
 # the stored ids of main before the tamping option (as in tests/unit/test_layer_config.py)
-IDS = {"thesis": ("f2d475c6b25d", "831799ff36a4", "a35c778dd713"),
-       "small": ("83d312e63eab", "27658246e1c4", "af0fe555f56a")}  # fmt: skip
+IDS = PRESET_IDS
 
 
 def _small(**compaction) -> RunConfig:

@@ -6,6 +6,7 @@ import copy
 
 import numpy as np
 import pytest
+from preset_ids import PRESET_IDS
 from pydantic import ValidationError
 
 from sleeperstudy.config.field_errors import format_validation_error
@@ -17,8 +18,7 @@ from sleeperstudy.study.graph import run_id
 
 BASE = preset("small").model_dump()
 # the stored ids of main before the layers (abf2ac7)
-IDS = {"thesis": ("f2d475c6b25d", "831799ff36a4", "a35c778dd713"),
-       "small": ("83d312e63eab", "27658246e1c4", "af0fe555f56a")}  # fmt: skip
+IDS = PRESET_IDS
 
 
 def _config(pad=None, mat=None, contact=None):

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from preset_ids import PRESET_IDS
 from typer.testing import CliRunner
 
 from sleeperstudy.cli.app import app
@@ -115,8 +116,8 @@ def test_run_id_follows_the_files_bytes_and_a_cyclic_load_keeps_its_id(tmp_path)
     assert run_id(_with_file(path), "placement") == run_id(preset("small"), "placement")
     # the cyclic loads keep their stored ids (computed before load files existed, at d347549):
     # the new fields at their defaults are not in the spec
-    assert run_id(cyclic, "load") == "a35c778dd713"
-    assert run_id(preset("small"), "load") == "af0fe555f56a"
+    assert run_id(cyclic, "load") == PRESET_IDS["thesis"][2]
+    assert run_id(preset("small"), "load") == PRESET_IDS["small"][2]
 
 
 def test_dry_run_and_load_stop_at_a_bad_file_with_one_line_before_anything_runs(tmp_path):

@@ -69,3 +69,14 @@ def test_depth_first_order_puts_each_beds_chain_right_after_it():
         seen.add(node.key)
     assert [n.phase for n in order] == ["bed", "placement", "load", "load"] * 3
     assert [n.config.seed for n in order] == [1] * 4 + [2] * 4 + [3] * 4
+
+
+def test_the_trajectory_revision_enters_every_id_and_each_spec(monkeypatch):
+    from sleeperstudy.study import graph
+
+    cfg = preset("small")
+    ids = {p: run_id(cfg, p) for p in ("bed", "placement", "load")}
+    node = build_graph(parse_study('name = "r"').expand()).by_phase("bed")[0]
+    assert node.spec["revision"] == graph.TRAJECTORY_REVISION
+    monkeypatch.setattr(graph, "TRAJECTORY_REVISION", graph.TRAJECTORY_REVISION + 1)
+    assert all(run_id(cfg, p) != rid for p, rid in ids.items())

@@ -23,6 +23,8 @@ radius (0 for the other laws and for a new contact); it lives as long as the con
 caller zeroes it when the bodies separate, as Yade does).
 """
 
+import math
+
 import numpy as np
 
 from .._jit import inlined, jit
@@ -88,7 +90,7 @@ def pack_law(
         if c1 < 0.0 or c2 < 0.0:
             raise ValueError(f"contact law: CDM needs c1, c2 >= 0, got {c1}, {c2}")
         rec[L_SIGMA_MAX] = sigma_max
-        rec[L_ALPHA_FAC] = (1.0 - np.sin(alpha)) / np.sin(alpha)
+        rec[L_ALPHA_FAC] = (1.0 - math.sin(alpha)) / math.sin(alpha)  # the C library's: any CPU
         rec[L_C1] = c1
         rec[L_C2] = c2
     if not layer >= 0.0:
