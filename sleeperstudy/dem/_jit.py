@@ -39,10 +39,41 @@ def _source_keyed_cache_dir() -> None:
         target.mkdir(parents=True, exist_ok=True)
     except OSError:
         return  # unwritable home: numba falls back to __pycache__
+    # in the environment, not only numba.config: numba re-reads its config from the environment
+    # whenever a NUMBA_ variable changes (a pool worker setting NUMBA_NUM_THREADS), which would
+    # put the cache back next to the sources; child processes run the same sources
+    os.environ["NUMBA_CACHE_DIR"] = str(target)
     numba.config.CACHE_DIR = str(target)
 
 
 _source_keyed_cache_dir()
+
+# LLVM's cost model for AMD Zen 3 judges the gathers of the batched pair law dear and leaves its
+# loop scalar; Intel Skylake's vectorises it (AVX2), here with the host's own instruction set,
+# so nothing the CPU lacks is emitted and, with no fastmath, every result keeps its bits (a
+# vector lane rounds as the scalar does). Measured on an AMD EPYC (Zen 3), the bench bed on one
+# thread: 185-194 -> 153-158 ns per sphere-step, the same state after 300 steps bit for bit
+# (docs/benchmarks.md). Other CPUs keep their own model; a user's NUMBA_CPU_NAME or
+# NUMBA_CPU_FEATURES wins.
+COST_MODEL = {"znver3": "skylake"}
+
+
+def _choose_cost_model() -> None:
+    if "NUMBA_CPU_NAME" in os.environ or "NUMBA_CPU_FEATURES" in os.environ:
+        return
+    from llvmlite import binding
+
+    model = COST_MODEL.get(binding.get_host_cpu_name())
+    if model is None:
+        return
+    features = binding.get_host_cpu_features().flatten()
+    # in the environment (as the cache folder above); read when the first kernel is declared
+    os.environ.update(NUMBA_CPU_NAME=model, NUMBA_CPU_FEATURES=features)
+    numba.config.CPU_NAME, numba.config.CPU_FEATURES = model, features
+
+
+_choose_cost_model()
+numba.core.config.reload_config()  # numba's snapshot of the environment now holds both
 
 # The threading layer, chosen by measurement (docs/benchmarks.md, "Threading layer"): OpenMP,
 # its idle threads spinning for a short while only (GOMP_SPINCOUNT 10000, a few microseconds:

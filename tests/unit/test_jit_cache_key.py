@@ -34,3 +34,15 @@ def test_the_running_cache_folder_is_named_by_the_digest_of_this_dem_tree():
     if Path(numba.config.CACHE_DIR).parent.name != "numba":
         pytest.skip("NUMBA_CACHE_DIR is set by the user: the key is not ours")
     assert Path(numba.config.CACHE_DIR).name == _jit.source_digest(DEM)
+
+
+def test_the_cache_folder_and_cost_model_survive_numba_rereading_its_environment(monkeypatch):
+    """numba re-reads its config whenever a NUMBA_ variable changes (a study's pool worker sets
+    NUMBA_NUM_THREADS); a folder set only in numba.config would then fall back to __pycache__,
+    whose entries numba checks by the kernel file's own timestamp alone."""
+    if Path(numba.config.CACHE_DIR).parent.name != "numba":
+        pytest.skip("NUMBA_CACHE_DIR is set by the user: the key is not ours")
+    before = (numba.config.CACHE_DIR, numba.config.CPU_NAME, numba.config.CPU_FEATURES)
+    monkeypatch.setenv("NUMBA_DEBUG_CACHE", "0")  # a change of the environment (its default value)
+    numba.core.config.reload_config()
+    assert (numba.config.CACHE_DIR, numba.config.CPU_NAME, numba.config.CPU_FEATURES) == before

@@ -6,10 +6,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from llvmlite import binding
 from scenes import spheres_scene
 from simd_probe import vector_markers
 
-from sleeperstudy.dem._jit import BLOCK
+from sleeperstudy.dem._jit import BLOCK, COST_MODEL
 from sleeperstudy.dem.contact import pairs, pairs_batched
 from sleeperstudy.dem.contact.law import LINEAR
 from sleeperstudy.dem.state import FAMILY_PAIR, P_DT, P_XI
@@ -65,8 +66,10 @@ def test_batched_linear_block_is_bit_identical_to_the_one_pass_block():
 
 def test_batched_law_loop_compiles_to_simd_code(tmp_path):
     flags = Path("/proc/cpuinfo").read_text() if Path("/proc/cpuinfo").exists() else ""
-    if " avx512f" not in flags:  # on AVX2 LLVM's cost model keeps this loop scalar (docs/dem.md)
-        pytest.skip("the batched pair law vectorises on AVX-512 CPUs only")
+    # LLVM vectorises this loop under the cost models of AVX-512 CPUs and of Intel Skylake, which
+    # dem._jit.COST_MODEL gives AMD Zen 3; Haswell's and Zen 3's own keep it scalar (docs/dem.md)
+    if " avx512f" not in flags and binding.get_host_cpu_name() not in COST_MODEL:
+        pytest.skip("the batched pair law vectorises on AVX-512 CPUs and where dem._jit.COST_MODEL applies")
     # LLVM leaves the loop scalar when it calls out or needs too many alias checks (the module
     # docstring)
     setup = (
