@@ -4,12 +4,9 @@ sin and cos are bit-identical whichever OpenBLAS kernel and numpy SIMD loops a p
 (``np.linalg.eigh`` and ``@`` on the thesis clump's tensor are not: its offsets differed between
 OpenBLAS's Haswell and Sandybridge kernels on one machine)."""
 
-import os
-import subprocess
-import sys
-
 import numpy as np
 import pytest
+from cpu_paths import OTHER_CPU_PATHS, printed_bits
 
 from sleeperstudy.scene import portable
 
@@ -50,14 +47,6 @@ def test_written_out_products_equal_the_blas_ones_to_rounding():
     np.testing.assert_allclose(portable.dot_rows(a, a), (a * a).sum(axis=1), rtol=1e-15)
 
 
-@pytest.mark.parametrize("env", [{"OPENBLAS_CORETYPE": "Prescott"}, {"NPY_DISABLE_CPU_FEATURES": "X86_V3"}])
+@pytest.mark.parametrize("env", OTHER_CPU_PATHS)
 def test_the_same_bits_under_another_blas_kernel_or_numpy_loop(env):
-    def bits(extra):
-        run_env = {k: v for k, v in os.environ.items() if k not in ("OPENBLAS_CORETYPE", "NPY_DISABLE_CPU_FEATURES")}
-        out = subprocess.run([sys.executable, "-c", PORTABLE_BITS], env=run_env | extra, capture_output=True, text=True)
-        if out.returncode and "NPY_DISABLE_CPU_FEATURES" in out.stderr:
-            pytest.skip(f"this CPU has no numpy loop above the baseline to disable: {out.stderr.strip()[-200:]}")
-        assert out.returncode == 0, out.stderr
-        return out.stdout.strip()
-
-    assert bits(env) == bits({})
+    assert printed_bits(PORTABLE_BITS, env) == printed_bits(PORTABLE_BITS, {})

@@ -6,12 +6,10 @@ this test. Before scene.portable the template alone differed between two OpenBLA
 one machine, and the small bed 1 had 1360 clumps on an Intel AVX-512 machine and 1374 on an AMD
 AVX2 one (docs/dem.md, "Parallelism and determinism")."""
 
-import os
 import platform
-import subprocess
-import sys
 
 import pytest
+from cpu_paths import OTHER_CPU_PATHS, printed_bits
 
 SCENE_BITS = """
 import hashlib, numpy as np
@@ -35,18 +33,9 @@ print(hashlib.sha256(b"".join(np.ascontiguousarray(a).tobytes() for a in arrays)
 MEASURED = "8ef0fca526c94d40be9a5a7907f58e134cb39828e26eb60f17d5dcce63dcfc02"
 
 
-def _scene_bits(extra: dict) -> str:
-    env = {k: v for k, v in os.environ.items() if k not in ("OPENBLAS_CORETYPE", "NPY_DISABLE_CPU_FEATURES")}
-    out = subprocess.run([sys.executable, "-c", SCENE_BITS], env=env | extra, capture_output=True, text=True)
-    if out.returncode and "NPY_DISABLE_CPU_FEATURES" in out.stderr:
-        pytest.skip(f"this CPU has no numpy loop above the baseline to disable: {out.stderr.strip()[-200:]}")
-    assert out.returncode == 0, out.stderr
-    return out.stdout.strip()
-
-
-@pytest.mark.parametrize("env", [{"OPENBLAS_CORETYPE": "Prescott"}, {"NPY_DISABLE_CPU_FEATURES": "X86_V3"}])
+@pytest.mark.parametrize("env", OTHER_CPU_PATHS)
 def test_the_starting_state_has_the_same_bits_under_another_blas_kernel_or_numpy_loop(env):
-    assert _scene_bits(env) == _scene_bits({})
+    assert printed_bits(SCENE_BITS, env) == printed_bits(SCENE_BITS, {})
 
 
 @pytest.mark.skipif(
@@ -54,4 +43,4 @@ def test_the_starting_state_has_the_same_bits_under_another_blas_kernel_or_numpy
     reason="the measured bits are those of x86-64 Linux with glibc's libm",
 )
 def test_the_starting_state_has_the_bits_measured_on_another_machine():
-    assert _scene_bits({}) == MEASURED
+    assert printed_bits(SCENE_BITS, {}) == MEASURED
