@@ -22,7 +22,7 @@ import study_fakes  # noqa: E402
 from sleeperstudy.cli import study_cmds  # noqa: E402
 from sleeperstudy.cli.common import Progress  # noqa: E402
 from sleeperstudy.config.study import parse_study  # noqa: E402
-from sleeperstudy.protocols.progress import RECORD_KEYS, PhaseProgress  # noqa: E402
+from sleeperstudy.protocols.progress import RATE_WINDOW_S, RECORD_KEYS, PhaseProgress  # noqa: E402
 from sleeperstudy.study.executors import run_local  # noqa: E402
 from sleeperstudy.study.graph import build_graph  # noqa: E402
 from sleeperstudy.study.progress import Reporter  # noqa: E402
@@ -39,21 +39,56 @@ def _scene(t: float, step: int) -> Scene:
     return Scene(time=t, step=np.array([step]))
 
 
+class Clock:
+    """A wall clock the test sets."""
+
+    def __init__(self) -> None:
+        self.now = 1000.0
+
+    def __call__(self) -> float:
+        return self.now
+
+
 def test_the_run_eta_counts_the_planned_time_of_the_stages_still_to_come():
     records = []
     sink = SimpleNamespace(update=records.append)
-    progress = PhaseProgress("bed", ["rainfall", "settle", "relax"], {"settle": 1.0, "relax": 3.0}, sink)
+    clock = Clock()
+    progress = PhaseProgress("bed", ["rainfall", "settle", "relax"], {"settle": 1.0, "relax": 3.0}, sink, clock)
     ctl: dict = {}
     progress.stage_started(1, _scene(0.0, 0), ctl)
-    progress._wall0 -= 2.0  # 2 s of wall time for 0.5 s of simulated time: 0.25 simulated s per s
-    progress.tick(_scene(0.5, 1000), ctl)
-    start, tick = records
+    progress.tick(_scene(0.1, 200), ctl)
+    clock.now += 2.0  # 2 s of wall time for 0.4 s of simulated time: 0.2 simulated s per s
+    progress.tick(_scene(0.5, 1200), ctl)
+    start, first, tick = records
     assert start["event"] == "stage" and start["stage"] == "settle" and start["stage_index"] == 2
     assert set(tick) == set(RECORD_KEYS)
-    assert abs(tick["steps_per_s"] - 500) < 5
-    assert abs(tick["stage_eta_s"] - 2.0) < 0.05  # 0.5 s of settling left at 0.25 s/s
-    assert abs(tick["run_eta_s"] - 14.0) < 0.2  # plus 3 s of relaxation: 3.5 s at 0.25 s/s
+    assert first["stage_eta_s"] is None and first["steps_per_s"] == 0.0  # no rate from one tick
+    assert abs(tick["steps_per_s"] - 500) < 1e-6
+    assert abs(tick["stage_eta_s"] - 2.5) < 1e-6  # 0.5 s of settling left at 0.2 s/s
+    assert abs(tick["run_eta_s"] - 17.5) < 1e-6  # plus 3 s of relaxation: 3.5 s at 0.2 s/s
     assert abs(tick["run_fraction"] - 0.125) < 1e-9  # 0.5 of 4 planned simulated seconds
+
+
+def test_the_rate_leaves_out_the_first_chunk_and_follows_the_machine_within_the_window():
+    records = []
+    clock = Clock()
+    progress = PhaseProgress("bed", ["settle"], {"settle": 10.0}, SimpleNamespace(update=records.append), clock)
+    ctl: dict = {}
+    progress.stage_started(0, _scene(0.0, 0), ctl)
+    clock.now += 200.0  # a resume: the first chunk of 100 steps took 200 s (compiling)
+    progress.tick(_scene(0.001, 100), ctl)
+    step = 100
+    for _ in range(10):  # then 1000 steps/s
+        clock.now += 1.0
+        step += 1000
+        progress.tick(_scene(step * 1e-5, step), ctl)
+    assert abs(records[-1]["steps_per_s"] - 1000.0) < 1e-6  # not 10 100 steps in 210 s
+    for _ in range(int(3 * RATE_WINDOW_S)):  # the machine at half speed for three windows
+        clock.now += 1.0
+        step += 500
+        progress.tick(_scene(step * 1e-5, step), ctl)
+    assert abs(records[-1]["steps_per_s"] - 500.0) < 1e-6
+    assert len(progress._ticks) <= RATE_WINDOW_S + 2  # the window holds its span, no more
 
 
 def _record(event: str, stage: str, index: int) -> dict:
