@@ -32,6 +32,7 @@ EXPECTED = {
     "tamping": {"bed": 4, "placement": 4, "load": 4},
     # push tests (docs/lateral.md): two vertical loads per seed on one placement, no cyclic load
     "lateral": {"bed": 2, "placement": 2, "load": 0, "lateral": 4},
+    "thesis_long": {"bed": 1, "placement": 1, "load": 1},
 }
 
 
@@ -47,6 +48,15 @@ def test_thesis_study_shares_bed_1_between_three_loads():
     loads = [k for k in graph.dependents(bed1.key) if k.startswith("load-")]
     assert sorted(graph.nodes[k].config.loading.fmax for k in loads) == [30e3, 40e3, 50e3]
     assert len({graph.nodes[k].parent for k in loads}) == 1  # one placed sleeper for all three
+
+
+def test_the_long_thesis_run_starts_from_the_thesis_studys_bed_1_placement():
+    thesis = build_graph(load_study(STUDIES / "thesis.toml").expand())
+    long = build_graph(load_study(STUDIES / "thesis_long.toml").expand())
+    (load,) = long.by_phase("load")
+    assert load.config.loading.cycles == 100
+    assert load.parent in thesis.nodes  # the same placement, so the same bed
+    assert load.key not in thesis.nodes
 
 
 def test_expansion_is_deterministic():
