@@ -12,7 +12,10 @@ Behaviour switches (environment variables, inherited by pool workers):
 - ``FAKE_KILL_LOAD_AT``: the n-th load call (1-based, counted in ``FAKE_CALLS``) writes a
   partial checkpoint and then kills its own process (``os._exit``), like a SIGKILL;
 - ``FAKE_SLOW_ROWS``: the bed appends this many rows to ``/series/row`` of ``rows.h5``,
-  one every 0.1 s (a writer slow enough for a second process to meet it).
+  one every 0.1 s (a writer slow enough for a second process to meet it);
+- ``FAKE_LOAD_UNTIL_STOPPED``: a file; a load that starts afresh writes it, then steps in
+  chunks of 10 ms (up to 60 s) inside a stop region (``protocols.stop``) until a stop signal
+  asks it to stop, then writes its checkpoint (``stopped = 1``) and stops like a real phase.
 """
 
 from __future__ import annotations
@@ -187,10 +190,25 @@ def fake_load(config, run_dir, placed_dir, progress=None) -> dict:
         kill_at = int(os.environ.get("FAKE_KILL_LOAD_AT", "0"))
         if kill_at and calls == kill_at:
             os._exit(9)  # killed mid-run: a checkpoint exists, no result, status still "running"
+    started = os.environ.get("FAKE_LOAD_UNTIL_STOPPED")
+    if started and not resumed:
+        _run_until_stopped(ck, Path(started))
     if progress:
         progress(3, 4)
     _write(Path(run_dir) / "result.h5", load_results(config))
     return {"fmax": config.loading.fmax, "resumed": resumed}
+
+
+def _run_until_stopped(checkpoint: Path, started: Path) -> None:
+    from sleeperstudy.protocols import stop
+
+    with stop.graceful():
+        started.write_text(str(os.getpid()))
+        for _ in range(6000):
+            time.sleep(0.01)  # a chunk
+            if stop.requested() is not None:
+                _write(checkpoint, {"cycle": 1, "stopped": 1})
+                stop.check()
 
 
 RUNNERS = {"bed": fake_bed, "placement": fake_placement, "load": fake_load}

@@ -60,9 +60,11 @@ def clean_errors():
     except SleeperstudyError as e:  # UserError and every error the project raises on purpose
         _say_errors(str(e))
         raise typer.Exit(2) from None
-    except KeyboardInterrupt:
-        typer.echo("interrupted: the last checkpoint is kept; run the same command again to resume", err=True)
-        raise typer.Exit(130) from None
+    except KeyboardInterrupt as e:
+        # a stop signal's request (protocols.stop) was met with a checkpoint at the last chunk
+        what = f"{e}" if getattr(e, "signum", None) else "interrupted: the last checkpoint is kept"
+        typer.echo(f"{what}; run the same command again to resume", err=True)
+        raise typer.Exit(128 + getattr(e, "signum", 2)) from None
     except typer.Exit:
         raise
     except Exception as e:  # noqa: BLE001 - a bug: still one line, the traceback on request

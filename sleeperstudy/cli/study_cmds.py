@@ -185,9 +185,10 @@ def run_command(
         raise
     except (ExecutorError, OSError, RuntimeError, ValueError) as err:
         _fail(" ".join(str(err).split()) or type(err).__name__)
-    except KeyboardInterrupt:
-        typer.echo("interrupted: finished runs are kept; run again to resume", err=True)
-        raise typer.Exit(130) from None
+    except KeyboardInterrupt as e:
+        typer.echo("interrupted: finished runs are kept, running ones resume from their last checkpoint; "
+                   "run again to resume", err=True)  # fmt: skip
+        raise typer.Exit(128 + getattr(e, "signum", 2)) from None
     result = {"study": spec.name, "store": str(store), "counts": counts, **outcome.as_dict()}
     if json:
         _emit(result)

@@ -3,7 +3,8 @@
 A stage is ``fn(job, ctl) -> None`` acting on ``job.scene``; ``ctl`` is a JSON-able dict
 of the stage's controller state (e.g. the plate direction and cycle count). The job saves
 ``resume.h5`` after every stage and every ``checkpoint_every`` wall seconds inside long
-stages (at a chunk boundary, with ``ctl``), so an interrupted run resumes where it was;
+stages (at a chunk boundary, with ``ctl``), and at the next chunk boundary when SIGTERM or
+Ctrl-C asks it to stop (protocols.stop), so an interrupted run resumes where it was;
 chunk boundaries are absolute step multiples, so a resumed run is bit-identical.
 
 Every phase opens with :func:`open_phase` (threads, the job, resume or a fresh result file)
@@ -30,6 +31,7 @@ from ..io import schema as S
 from ..io.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from ..io.timeseries import append_rows, truncate_after, write_summary
 from ..scene import energy, engine
+from . import stop as graceful_stop
 from .progress import PhaseProgress
 
 RESUME_FILE = "resume.h5"
@@ -213,11 +215,14 @@ class Job:
             stop = bool(on_chunk(s, ctl)) if on_chunk is not None else False
             if until is not None and until(s):
                 stop = True
-            if not stop and time.time() - self._last_save > self.checkpoint_every:
+            # a stop signal (protocols.stop) saves here too, then stops; a stage that ends at this
+            # chunk is saved at its end instead (run_stages)
+            if not stop and (time.time() - self._last_save > self.checkpoint_every or graceful_stop.requested()):
                 ctl["wall_before"] = wall_before + time.time() - wall0
                 ctl["cpu_before"] = cpu_before + time.process_time() - cpu0
                 ctl["steps_before"] = steps_before + int(s.step[0]) - steps0
                 self.save(self.stage, ctl)
+                graceful_stop.check()
             return stop
 
         remaining = ctl["t_end"] - sc.time if np.isfinite(ctl["t_end"]) else None
@@ -290,6 +295,12 @@ class Job:
         ``planned``: simulated time per stage [s] for the ETA of the run (protocols.progress)."""
         if self.progress is not None and hasattr(self.progress, "update"):
             self.reporter = PhaseProgress(self.phase, [n for n, _ in stages], planned or {}, self.progress)
+        with graceful_stop.graceful():
+            self._run_stages(stages)
+        if self.progress is not None and hasattr(self.progress, "done"):
+            self.progress.done(f"{self.phase}: done")
+
+    def _run_stages(self, stages) -> None:
         for k in range(self.stage, len(stages)):
             name, fn = stages[k]
             self.stage = k
@@ -305,8 +316,8 @@ class Job:
             self.ctl = {}
             if self.scene is not None:
                 self.save(k + 1, {})
-        if self.progress is not None and hasattr(self.progress, "done"):
-            self.progress.done(f"{self.phase}: done")
+            if k + 1 < len(stages):  # after the last stage the phase closes instead
+                graceful_stop.check()
 
 
 def substeps(ctl: dict, steps) -> None:

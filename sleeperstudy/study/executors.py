@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from ..errors import SleeperstudyError
+from ..protocols import stop as graceful_stop
 from .graph import RunGraph, RunNode
 from .loans import ThreadLoans
 from .progress import NullReporter, Reporter
@@ -117,31 +118,49 @@ def _run_serially(
     graph: RunGraph, todo: list[RunNode], states: dict[str, str], root: str, runners: PhaseRunners | None, t: int,
     if_busy: str, outcome: Outcome, reporter: Reporter,
 ) -> None:  # fmt: skip
-    """Run ``todo`` one after another in this process (``workers == 1``)."""
-    for node in todo:
-        if node.key in outcome.states:
-            continue
-        reporter.started(node.key, t, resumed=states[node.key] == "interrupted")
-        try:
-            result = execute_node(node.payload(), root, runners, t, if_busy=if_busy)
-        except RunFailed as err:
-            outcome.states[node.key], outcome.errors[node.key] = "failed", err.message
-            reporter.ended(node.key, "failed", err.message)
-            _mark_blocked(graph, node.key, outcome, reporter, f"upstream {node.key} failed")
-            continue
-        _record(graph, node.key, result, outcome, reporter)
+    """Run ``todo`` one after another in this process (``workers == 1``); a stop signal
+    ends the run in progress at its next checkpoint and starts no other (protocols.stop)."""
+    with graceful_stop.graceful():
+        for node in todo:
+            graceful_stop.check()
+            if node.key in outcome.states:
+                continue
+            _run_one(graph, node, states, root, runners, t, if_busy, outcome, reporter)
+
+
+def _run_one(
+    graph: RunGraph, node: RunNode, states: dict[str, str], root: str, runners: PhaseRunners | None, t: int,
+    if_busy: str, outcome: Outcome, reporter: Reporter,
+) -> None:  # fmt: skip
+    reporter.started(node.key, t, resumed=states[node.key] == "interrupted")
+    try:
+        result = execute_node(node.payload(), root, runners, t, if_busy=if_busy)
+    except RunFailed as err:
+        outcome.states[node.key], outcome.errors[node.key] = "failed", err.message
+        reporter.ended(node.key, "failed", err.message)
+        _mark_blocked(graph, node.key, outcome, reporter, f"upstream {node.key} failed")
+        return
+    except KeyboardInterrupt:
+        reporter.ended(node.key, "interrupted", "stopped; run again to resume from its checkpoint")
+        raise
+    _record(graph, node.key, result, outcome, reporter)
 
 
 def _pool_init(max_threads: int, parent: int | None = None) -> None:
     os.environ["NUMBA_NUM_THREADS"] = str(max_threads)
+    # between runs a worker ignores SIGTERM and Ctrl-C: the study process decides (an idle
+    # worker that died would break the pool and take the running ones with it); inside a run
+    # both ask the run to stop after a checkpoint (protocols.stop)
+    for s in graceful_stop.SIGNALS:
+        signal.signal(s, signal.SIG_IGN)
     if parent is not None:
         _die_with_parent(parent)
 
 
 def _die_with_parent(parent: int) -> None:
     """Stop this pool worker when the study process that started it dies (Linux): an orphan
-    would go on stepping its run with nobody to collect it (its checkpoints are atomic, so the
-    run resumes from the last one)."""
+    would go on stepping its run with nobody to collect it. The SIGTERM it gets stops its run
+    after a checkpoint at the next chunk (protocols.stop), so the run resumes from there."""
     if sys.platform.startswith("linux"):
         try:
             libc = ctypes.CDLL(None, use_errno=True)
@@ -212,9 +231,20 @@ def run_local(
         return pool.submit(execute_node, node.payload(), root, runners, t, if_busy=if_busy,
                            loan_file=loans.path(node.key))  # the current pool  # fmt: skip
 
+    forwarded = False
+    stopper = graceful_stop.graceful()
+    stopper.__enter__()  # left in the finally clause below
     try:
         while pending or running:
-            startable = [n for n in pending if ready(n)]
+            if graceful_stop.requested() is not None:
+                # a stop signal: no new run; the running ones checkpoint and stop (each worker
+                # gets SIGTERM once, which it takes as the same request), then this one stops
+                if not forwarded:
+                    _ask_workers_to_stop(pool)
+                    forwarded = True
+                if not running:
+                    break
+            startable = [n for n in pending if ready(n)] if graceful_stop.requested() is None else []
             if startable and len(running) < workers:
                 loans.reclaim()  # a run can start: the cores lent out come back first
             free_cores = cores - loans.in_use()
@@ -230,7 +260,7 @@ def run_local(
                     pool = new_pool()
                     running[submit(node, t)] = (node, t)
             if not running:
-                break  # the rest is blocked
+                break  # the rest is blocked (or a stop was asked for)
             if not [n for n in pending if ready(n)] or len(running) == workers:
                 loans.lend(cores - loans.in_use())  # nothing can start: idle cores to a running run
             done, _ = wait(list(running), timeout=0.5, return_when=FIRST_COMPLETED)
@@ -243,6 +273,11 @@ def run_local(
                 if err is None:
                     _record(graph, node.key, fut.result(), outcome, reporter)
                     pending = [n for n in pending if n.key not in outcome.states]
+                    continue
+                if isinstance(err, KeyboardInterrupt):  # the worker stopped after a checkpoint
+                    message = "stopped; run again to resume from its checkpoint"
+                    outcome.states[node.key], outcome.errors[node.key] = "interrupted", message
+                    reporter.ended(node.key, "interrupted", message)
                     continue
                 if isinstance(err, BrokenProcessPool):
                     broken = True
@@ -258,14 +293,25 @@ def run_local(
             if broken:  # every run in flight died with the pool; carry on with a fresh pool
                 pool.shutdown(wait=True, cancel_futures=True)
                 pool = new_pool()
+        graceful_stop.check()
     except KeyboardInterrupt:
         pool.shutdown(wait=True, cancel_futures=True)
         raise
     finally:
+        stopper.__exit__(None, None, None)
         pool.shutdown(wait=True)
         loans.close()
         reporter.close()
     return outcome
+
+
+def _ask_workers_to_stop(pool: ProcessPoolExecutor) -> None:
+    """SIGTERM to each process of ``pool`` (a worker takes it as a stop request: protocols.stop)."""
+    for process in list((getattr(pool, "_processes", None) or {}).values()):
+        try:
+            os.kill(process.pid, signal.SIGTERM)
+        except (OSError, AttributeError):
+            pass  # already gone
 
 
 def dask_client(scheduler: str | None = None, slurm: dict | None = None, local_workers: int | None = None):

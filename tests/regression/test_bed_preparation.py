@@ -1,5 +1,9 @@
 """Bed preparation (issue 3) on a tiny box: determinism, accounting, resume, statistics."""
 
+import json
+import os
+import signal
+
 import numpy as np
 import pytest
 from phase_configs import tiny_config
@@ -7,6 +11,7 @@ from phase_configs import tiny_config
 from sleeperstudy.io.checkpoint import load_checkpoint
 from sleeperstudy.io.results import phase_summary
 from sleeperstudy.protocols.bed import clump_count, prepare_bed, template_for
+from sleeperstudy.protocols.stop import StopRequested
 from sleeperstudy.scene.bed_stats import porosity
 
 
@@ -80,6 +85,37 @@ def test_resume_after_interruption_equals_uninterrupted_run(beds, tmp_path):
     ref_steps = {st["name"]: st["steps"] for st in beds["a"][0]["stages"]}
     assert {st["name"]: st["steps"] for st in s["stages"]} == ref_steps
     assert s["steps"] == sum(ref_steps.values())
+
+
+def test_sigterm_checkpoints_at_the_next_chunk_and_the_resumed_bed_equals_the_uninterrupted_one(beds, tmp_path):
+    """A stop signal mid-stage loses no stepping: the checkpoint is written at the chunk where
+    the signal came (no periodic checkpoint in between), the run stops with StopRequested, and
+    the resumed bed is the uninterrupted one bit for bit."""
+    ref = _state(beds["a"][1])
+    seen = []
+
+    def signal_at_call_40(phase, t, t_end, steps, wall):
+        seen.append((phase, t))
+        if len(seen) == 40:
+            os.kill(os.getpid(), signal.SIGTERM)
+
+    handler = signal.getsignal(signal.SIGTERM)
+    with pytest.raises(StopRequested) as stopped:
+        prepare_bed(tiny_config(1), tmp_path, progress=signal_at_call_40, checkpoint_every=1e9)
+    assert stopped.value.signum == signal.SIGTERM
+    assert signal.getsignal(signal.SIGTERM) is handler  # the default comes back after the phase
+    assert len(seen) == 40  # stopped at that chunk, not later
+    saved, meta = load_checkpoint(tmp_path / "resume.h5")
+    stage, t_signal = seen[-1]
+    # mid-stage, where the signal came (stage time t counts from the stage's start)
+    assert json.loads(meta["stage"])["ctl"].get("t_start", 0.0) + t_signal == pytest.approx(saved.time, abs=1e-12)
+    assert 0.0 < t_signal
+    s = prepare_bed(tiny_config(1), tmp_path)
+    assert s["resumed"]
+    got = _state(tmp_path)
+    for f in ("pos", "vel", "quat", "angmom"):
+        np.testing.assert_array_equal(getattr(got.bodies, f), getattr(ref.bodies, f), err_msg=f)
+    assert {st["name"]: st["steps"] for st in s["stages"]} == {st["name"]: st["steps"] for st in beds["a"][0]["stages"]}
 
 
 def test_porosity_of_a_simple_cubic_packing_is_1_minus_pi_over_6():

@@ -3,7 +3,11 @@
 from __future__ import annotations
 
 import json
+import os
+import signal
 import sys
+import threading
+import time
 from pathlib import Path
 
 import h5py
@@ -14,6 +18,7 @@ sys.path.insert(0, str(Path(__file__).parents[1]))
 import study_fakes  # noqa: E402
 
 from sleeperstudy.config.study import load_study, parse_study  # noqa: E402
+from sleeperstudy.protocols.stop import StopRequested  # noqa: E402
 from sleeperstudy.study.executors import ExecutorError, resolve_parallelism, run_dask, run_local  # noqa: E402
 from sleeperstudy.study.graph import build_graph  # noqa: E402
 from sleeperstudy.study.slurm import emit_slurm  # noqa: E402
@@ -84,6 +89,50 @@ def test_killed_mid_run_resumes_without_redoing_finished_runs(tmp_path, calls, m
     assert rerun == set(graph.nodes) - done_before
     assert store.summary(died)["resumed"] is True  # continued from its own checkpoint
     assert store.status(died)["attempts"] == 2
+
+
+def _sigterm_once_a_load_runs(started: Path) -> threading.Thread:
+    """SIGTERM to this (the study's) process once a load has started."""
+
+    def send():
+        for _ in range(3000):
+            if started.exists():
+                os.kill(os.getpid(), signal.SIGTERM)
+                return
+            time.sleep(0.01)
+
+    thread = threading.Thread(target=send, daemon=True)
+    thread.start()
+    return thread
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_sigterm_stops_the_running_run_after_its_checkpoint_and_starts_no_other(tmp_path, calls, monkeypatch, workers):
+    graph, store = _quick_graph(), RunStore(tmp_path / "runs")
+    started = tmp_path / "load_started"
+    monkeypatch.setenv("FAKE_LOAD_UNTIL_STOPPED", str(started))
+    handler = signal.getsignal(signal.SIGTERM)
+    thread = _sigterm_once_a_load_runs(started)
+    with pytest.raises(StopRequested):
+        run_local(graph, store, study_fakes.RUNNERS, workers=workers, cores=2)
+    thread.join()
+    assert signal.getsignal(signal.SIGTERM) is handler
+    loads = [c.split()[1] for c in calls() if c.startswith("load")]
+    stopped = [k for k in loads if store.state(k) == "interrupted"]
+    assert stopped and all(store.state(k) in ("interrupted", "done") for k in loads)
+    for key in stopped:  # each stopped run wrote its checkpoint after the signal
+        with h5py.File(store.run_dir(key) / "checkpoint.h5", "r") as fh:
+            assert fh["stopped"][()] == 1
+    # nothing started after the signal: in one process the first load was the only one;
+    # the pool started at most one run per worker
+    assert len(loads) <= workers
+    n_calls = len(calls())
+    done_before = {k for k in graph.nodes if store.state(k) == "done"}
+    monkeypatch.delenv("FAKE_LOAD_UNTIL_STOPPED")
+    again = run_local(graph, store, study_fakes.RUNNERS, workers=1)
+    assert again.ok and all(store.state(k) == "done" for k in graph.nodes)
+    assert all(store.summary(k)["resumed"] for k in stopped)  # from the checkpoint the stop wrote
+    assert sorted(c.split()[1] for c in calls()[n_calls:]) == sorted(set(graph.nodes) - done_before)
 
 
 def _boom(config, run_dir, placed_dir, progress=None):
