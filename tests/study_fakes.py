@@ -13,6 +13,8 @@ Behaviour switches (environment variables, inherited by pool workers):
   partial checkpoint and then kills its own process (``os._exit``), like a SIGKILL;
 - ``FAKE_SLOW_ROWS``: the bed appends this many rows to ``/series/row`` of ``rows.h5``,
   one every 0.1 s (a writer slow enough for a second process to meet it);
+- ``FAKE_BED_HOLD_UNTIL``: a file; the bed then waits (up to 120 s) until it exists, so a
+  test decides when the first writer finishes, however slowly the others start;
 - ``FAKE_LOAD_UNTIL_STOPPED``: a file; a load that starts afresh writes it, then steps in
   chunks of 10 ms (up to 60 s) inside a stop region (``protocols.stop``) until a stop signal
   asks it to stop, then writes its checkpoint (``stopped = 1``) and stops like a real phase.
@@ -69,6 +71,11 @@ def fake_bed(config, run_dir, progress=None) -> dict:
     slow = int(os.environ.get("FAKE_SLOW_ROWS", "0"))
     if slow:
         _append_slowly(Path(run_dir) / "rows.h5", slow)
+    hold = os.environ.get("FAKE_BED_HOLD_UNTIL")
+    for _ in range(12000 if hold else 0):
+        if Path(hold).exists():
+            break
+        time.sleep(0.01)
     rng = np.random.default_rng(config.seed)
     bed = {
         "mass": 1478.0 + rng.normal(0, 2),

@@ -148,11 +148,11 @@ def _run_one(
 
 def _pool_init(max_threads: int, parent: int | None = None) -> None:
     os.environ["NUMBA_NUM_THREADS"] = str(max_threads)
-    # between runs a worker ignores SIGTERM and Ctrl-C: the study process decides (an idle
-    # worker that died would break the pool and take the running ones with it); inside a run
-    # both ask the run to stop after a checkpoint (protocols.stop)
-    for s in graceful_stop.SIGNALS:
-        signal.signal(s, signal.SIG_IGN)
+    # between runs a worker ignores Ctrl-C, which a terminal sends the whole process group: the
+    # study process decides (an idle worker that died would break the pool); inside a run
+    # Ctrl-C and SIGTERM ask the run to stop after a checkpoint (protocols.stop). SIGTERM keeps
+    # its default between runs, so the parent-death signal below still ends an idle orphan.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     if parent is not None:
         _die_with_parent(parent)
 
@@ -231,7 +231,7 @@ def run_local(
         return pool.submit(execute_node, node.payload(), root, runners, t, if_busy=if_busy,
                            loan_file=loans.path(node.key))  # the current pool  # fmt: skip
 
-    forwarded = False
+    asked: set[int] = set()  # pool workers sent SIGTERM after a stop request
     stopper = graceful_stop.graceful()
     stopper.__enter__()  # left in the finally clause below
     try:
@@ -239,9 +239,7 @@ def run_local(
             if graceful_stop.requested() is not None:
                 # a stop signal: no new run; the running ones checkpoint and stop (each worker
                 # gets SIGTERM once, which it takes as the same request), then this one stops
-                if not forwarded:
-                    _ask_workers_to_stop(pool)
-                    forwarded = True
+                asked |= _ask_workers_to_stop(pool, store, [n.key for n, _ in running.values()], asked)
                 if not running:
                     break
             startable = [n for n in pending if ready(n)] if graceful_stop.requested() is None else []
@@ -305,13 +303,22 @@ def run_local(
     return outcome
 
 
-def _ask_workers_to_stop(pool: ProcessPoolExecutor) -> None:
-    """SIGTERM to each process of ``pool`` (a worker takes it as a stop request: protocols.stop)."""
-    for process in list((getattr(pool, "_processes", None) or {}).values()):
-        try:
-            os.kill(process.pid, signal.SIGTERM)
-        except (OSError, AttributeError):
-            pass  # already gone
+def _ask_workers_to_stop(pool: ProcessPoolExecutor, store: RunStore, keys: list[str], asked: set[int]) -> set[int]:
+    """SIGTERM to the pool workers writing the runs ``keys`` (the pid in their status; a worker
+    takes it as a stop request: protocols.stop), each once; an idle worker is left alone, as
+    it would die of it and break the pool. Returns the pids signalled now. A run that has not
+    yet written its status is asked on a later call."""
+    workers = set(getattr(pool, "_processes", None) or {})
+    sent = set()
+    for key in keys:
+        pid = (store.status(key) or {}).get("pid")
+        if pid in workers and pid not in asked:
+            try:
+                os.kill(pid, signal.SIGTERM)
+                sent.add(pid)
+            except OSError:
+                pass  # already gone
+    return sent
 
 
 def dask_client(scheduler: str | None = None, slurm: dict | None = None, local_workers: int | None = None):

@@ -91,11 +91,11 @@ def test_waiting_for_a_killed_holder_takes_over_without_a_timeout(tmp_path):
         holder.wait()
 
 
-def _start_run(study: Path, store: Path, policy: str, calls: Path) -> subprocess.Popen:
+def _start_run(study: Path, store: Path, policy: str, calls: Path, release: Path) -> subprocess.Popen:
     return subprocess.Popen(
         [sys.executable, "-c", RUN, str(study), str(store), policy],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-        env=_env(FAKE_CALLS=str(calls), FAKE_SLOW_ROWS="30"),
+        env=_env(FAKE_CALLS=str(calls), FAKE_SLOW_ROWS="30", FAKE_BED_HOLD_UNTIL=str(release)),
     )  # fmt: skip
 
 
@@ -118,18 +118,25 @@ def one_point_study(tmp_path) -> Path:
 
 def test_two_overlapping_runs_write_each_run_once(tmp_path, one_point_study):
     """Before the lock both processes wrote the bed: 60 rows in rows.h5 instead of 30."""
-    store, calls = tmp_path / "runs", tmp_path / "calls.txt"
-    first = _start_run(one_point_study, store, "skip", calls)
+    store, calls, release = tmp_path / "runs", tmp_path / "calls.txt", tmp_path / "release"
+    first = _start_run(one_point_study, store, "skip", calls, release)
     bed = _wait_for_lock("bed-*/writer.lock", store)
-    waiter = _start_run(one_point_study, store, "wait", calls)
-    skipper = _start_run(one_point_study, store, "skip", calls)
-    out_skip, err_skip = skipper.communicate(timeout=60)
-    out_wait, err_wait = waiter.communicate(timeout=60)
-    out_first, err_first = first.communicate(timeout=60)
+    waiter = _start_run(one_point_study, store, "wait", calls, release)
+    skipper = _start_run(one_point_study, store, "skip", calls, release)
+    # the first holds its bed until the skipper is refused and the waiter waits (on a busy
+    # machine the two take seconds to start: a first that finished before would meet neither)
+    out_skip, err_skip = skipper.communicate(timeout=120)
+    said = [waiter.stderr.readline()]  # the waiter's lines up to its "waiting:"
+    while said[-1] and not said[-1].startswith("waiting:"):
+        said.append(waiter.stderr.readline())
+    release.touch()
+    out_wait, err_wait = waiter.communicate(timeout=120)
+    err_wait = "".join(said) + err_wait
+    out_first, err_first = first.communicate(timeout=120)
     assert first.returncode == 0, err_first
     assert "3 done" in out_first
     # the skipper is refused with one line naming the first process, and blocks the rest
-    assert skipper.returncode == 1
+    assert skipper.returncode == 1, (out_skip, err_skip)
     busy = [line for line in err_skip.splitlines() if line.startswith("  busy:")]
     assert len(busy) == 1 and f"pid {first.pid}, since" in busy[0] and bed.name in busy[0], err_skip
     assert "2 blocked" in out_skip
