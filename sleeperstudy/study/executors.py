@@ -291,7 +291,8 @@ def run_local(
             if broken:  # every run in flight died with the pool; carry on with a fresh pool
                 pool.shutdown(wait=True, cancel_futures=True)
                 pool = new_pool()
-        graceful_stop.check()
+        if pending:  # stopped before the end (a stop that came as the last run ended stops nothing)
+            graceful_stop.check()
     except KeyboardInterrupt:
         pool.shutdown(wait=True, cancel_futures=True)
         raise
