@@ -139,12 +139,20 @@ _register_phase_commands()
 
 
 def _register_study_commands() -> None:
-    from .study_cmds import archive_command, export_paraview_command, report_command, run_command, status_command
+    from .study_cmds import (
+        archive_command,
+        export_paraview_command,
+        report_command,
+        restore_command,
+        run_command,
+        status_command,
+    )
 
     app.command("run")(run_command)
     app.command("status")(status_command)
     app.command("report")(report_command)
     app.command("archive")(archive_command)
+    app.command("restore")(restore_command)
     app.command("export-paraview")(export_paraview_command)
     app.command("export-vtk", hidden=True)(export_paraview_command)  # the command's earlier name
 

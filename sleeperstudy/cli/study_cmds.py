@@ -291,10 +291,14 @@ def archive_command(
     to: Annotated[Path, typer.Option("--to", help="archive folder (created; runs already in it are kept)")] = Path(
         "archive"
     ),
+    checkpoints: Annotated[
+        bool, typer.Option("--checkpoints", help="keep each run's final state too (~7 MB a thesis bed), for `restore`")
+    ] = False,
     json: JsonOpt = False,
 ) -> None:
-    """Copy a study's finished runs into a results archive without checkpoints and with frames cut to the
-    sleeper's contacts (0.35 MB for a thesis-scale bed): `report --store RUNS --store ARCHIVE` reads both."""
+    """Copy a study's finished runs into a results archive with frames cut to the sleeper's contacts
+    (0.35 MB for a thesis-scale bed) and, with --checkpoints, their final states:
+    `report --store RUNS --store ARCHIVE` reads both, `restore` puts them into a store to go on from."""
     from ..study.archive import archive_runs
     from ..study.store import RunStore
 
@@ -302,7 +306,7 @@ def archive_command(
     runs = RunStore(store)
     try:
         runs.require_runs()
-        result = archive_runs(graph, runs, to)
+        result = archive_runs(graph, runs, to, checkpoints)
     except (ValueError, OSError) as err:
         _fail(" ".join(str(err).split()))
     result = {"study": spec.name, "store": str(store), **result}
@@ -310,9 +314,41 @@ def archive_command(
         _emit(result)
         return
     n = result["counts"]
-    typer.echo(f"archive of {spec.name} in {to}: {n['archived']} run(s) archived, {n['kept']} kept, "
+    carried = f", {n['carried unfinished']} unfinished carried" if checkpoints else ""
+    typer.echo(f"archive of {spec.name} in {to}: {n['archived']} run(s) archived, {n['kept']} kept{carried}, "
                f"{n['not finished']} not finished; {result['archive_mb']:.1f} MB "
                f"(the runs take {result['store_mb']:.1f} MB in the store)")  # fmt: skip
+
+
+def restore_command(
+    study: StudyArg = None,
+    source: Annotated[Path, typer.Option("--from", help="results archive written by `archive --checkpoints`")] = Path(
+        "archive"
+    ),
+    store: StoreOpt = Path("runs"),
+    json: JsonOpt = False,
+) -> None:
+    """Put a study's runs from a results archive back into a run store (another machine's, a later
+    sitting's), so that `run` skips them and starts their dependents from their checkpoints."""
+    from ..study.archive import restore_runs
+    from ..study.store import RunStore
+
+    spec, graph = _load(study)
+    archive = RunStore(source)
+    try:
+        archive.require_runs()
+        result = restore_runs(graph, archive, RunStore(store))
+    except (ValueError, OSError) as err:
+        _fail(" ".join(str(err).split()))
+    result = {"study": spec.name, **result}
+    if json:
+        _emit(result)
+        return
+    n = result["counts"]
+    typer.echo(f"restore of {spec.name} into {store}: {n['restored']} run(s) restored, "
+               f"{n['restored unfinished']} unfinished to resume, {n['kept']} kept, "
+               f"{n['not archived']} not in the archive, {n['no checkpoint']} left out (no checkpoint to start "
+               f"their dependents from), {n['running']} being written")  # fmt: skip
 
 
 def _bin_counts(text: str) -> list[int]:

@@ -1,7 +1,10 @@
 """Complete-state checkpoints, written atomically (temporary file, fsync, rename).
 
 Restarting from a checkpoint continues bit-identically: every evolving array is stored,
-including the Verlet list, contact histories, reference positions and the time step.
+including the Verlet list, contact histories, reference positions and the time step. The pair
+records keep only the list's used rows: the rows past its end are zeros (a rebuild starts
+from fresh records), so a load pads them back to the stored capacity (CAPACITY_ATTR), which
+decides when the list next grows. Large arrays are compressed (:mod:`.packed`).
 """
 
 from __future__ import annotations
@@ -17,6 +20,7 @@ from .. import __version__
 from ..dem.state import ALL_WALLS, N_PARAMS, Bodies, Pairs, Scene, Spheres, Walls
 from ..errors import SleeperstudyError
 from . import schema as S
+from .packed import write_array
 from .storage import writing
 
 
@@ -24,9 +28,37 @@ class CheckpointError(SleeperstudyError, RuntimeError):
     pass
 
 
+# Pairs fields indexed by pair (length = capacity); the two CSR offsets are per sphere
+PER_PAIR = tuple(name for name in Pairs._fields if name not in ("start", "tstart"))
+
+
 def _write_tuple(group: h5py.Group, nt) -> None:
     for name in nt._fields:
-        group.create_dataset(name, data=getattr(nt, name))
+        write_array(group, name, getattr(nt, name))
+
+
+def _write_pairs(group: h5py.Group, pairs: Pairs) -> None:
+    used = int(pairs.start[-1])
+    group.attrs[S.CAPACITY_ATTR] = pairs.j.shape[0]
+    for name in pairs._fields:
+        data = getattr(pairs, name)
+        write_array(group, name, data[:used] if name in PER_PAIR else data)
+
+
+def _read_pairs(group: h5py.Group) -> Pairs:
+    """The pair records, padded with zeros to the capacity they were saved with (files
+    written before trimming hold every row and no capacity)."""
+    pairs = _read_tuple(group, Pairs, _pair_defaults)
+    cap = int(group.attrs.get(S.CAPACITY_ATTR, pairs.j.shape[0]))
+    if cap == pairs.j.shape[0]:
+        return pairs
+    padded = {}
+    for name in PER_PAIR:
+        rows = getattr(pairs, name)
+        full = np.zeros((cap,) + rows.shape[1:], rows.dtype)
+        full[: rows.shape[0]] = rows
+        padded[name] = full
+    return pairs._replace(**padded)
 
 
 def _read_tuple(group: h5py.Group, cls, defaults=None):
@@ -83,15 +115,15 @@ def _write_checkpoint(tmp: Path, scene, config_json: str, phase: str, stage: str
         _write_tuple(f.create_group(S.BODIES), scene.bodies)
         _write_tuple(f.create_group(S.SPHERES), scene.spheres)
         _write_tuple(f.create_group(S.WALLS), scene.walls)
-        _write_tuple(f.create_group(S.PAIRS), scene.pairs)
+        _write_pairs(f.create_group(S.PAIRS), scene.pairs)
         g = f.create_group(S.SCENE)
         for name in S.SCENE_ARRAYS:
-            g.create_dataset(name, data=getattr(scene, name))
+            write_array(g, name, getattr(scene, name))
         eg = f.create_group(S.EXTRA)
         for gname, arrays in (extra or {}).items():
             sub = eg.create_group(gname)
             for name, arr in arrays.items():
-                sub.create_dataset(name, data=arr)
+                write_array(sub, name, arr)
         f.flush()
         os.fsync(f.id.get_vfd_handle())
 
@@ -124,7 +156,7 @@ def load_checkpoint(path: Path):
             bodies=_read_tuple(f[S.BODIES], Bodies),
             spheres=_read_tuple(f[S.SPHERES], Spheres, _sphere_defaults),
             walls=_read_tuple(f[S.WALLS], Walls, _wall_defaults),
-            pairs=_read_tuple(f[S.PAIRS], Pairs, _pair_defaults),
+            pairs=_read_pairs(f[S.PAIRS]),
             mats=f[S.SCENE]["mats"][()],
             params=_padded_params(f[S.SCENE]["params"][()]),
         )

@@ -15,6 +15,7 @@ import numpy as np
 
 from ..errors import ResultsError
 from . import schema as S
+from .packed import write_array
 from .storage import writing
 from .timeseries import open_result
 
@@ -40,7 +41,7 @@ def write_frame(path: Path, index: int, time: float, label: str, arrays: dict[st
         g.attrs[S.FRAME_TIME_ATTR] = float(time)
         g.attrs[S.FRAME_LABEL_ATTR] = label
         for key, value in arrays.items():
-            g.create_dataset(key, data=np.asarray(value))
+            write_array(g, key, value)
 
 
 def write_frame_static(path: Path, arrays: dict[str, np.ndarray]) -> None:
@@ -51,7 +52,7 @@ def write_frame_static(path: Path, arrays: dict[str, np.ndarray]) -> None:
         for key, value in arrays.items():
             if key in g:
                 del g[key]
-            g.create_dataset(key, data=np.asarray(value))
+            write_array(g, key, value)
 
 
 def frame_indices(path: Path) -> list[int]:

@@ -5,6 +5,7 @@ Checkpoint file (``checkpoint.h5``, written to a temporary file and renamed):
     /config              attr JSON_ATTR: the resolved RunConfig
     /meta                attrs: PHASE_ATTR, STAGE_ATTR, RNG_ATTR (json), EXTRA_ATTR (json)
     /state/bodies/<field>, /state/spheres/<field>, /state/walls/<field>, /state/pairs/<field>
+                         (pair records: the used rows only; attr CAPACITY_ATTR)
     /state/scene/<name>  for SCENE_ARRAYS (mats, params, clock, step, dt_info, rebuilds, peak_overlap,
                          laws: the contact law of each pair family)
     /state/extra/<group>/<name>   subsystem state (e.g. the sleeper) saved by its owner
@@ -30,6 +31,7 @@ PHASE_ATTR = "phase"
 STAGE_ATTR = "stage"
 RNG_ATTR = "rng_state"
 EXTRA_ATTR = "extra"
+CAPACITY_ATTR = "capacity"  # on /state/pairs: rows the pair records had; the file holds the used ones
 
 CONFIG = "config"
 META = "meta"
@@ -52,6 +54,7 @@ FRAME_TIME_ATTR = "time"  # [s] simulated time of the frame
 FRAME_LABEL_ATTR = "label"  # the sampling instant in words: a stage name, "cycle 3 max"
 
 CHECKPOINT_FILE = "checkpoint.h5"
+RESUME_FILE = "resume.h5"  # a running phase's latest checkpoint (same layout), removed when it finishes
 RESULT_FILE = "result.h5"
 
 

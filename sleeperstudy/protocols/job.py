@@ -34,7 +34,7 @@ from ..scene import energy, engine
 from . import stop as graceful_stop
 from .progress import PhaseProgress
 
-RESUME_FILE = "resume.h5"
+RESUME_FILE = S.RESUME_FILE
 
 
 def same_phase_config(saved_json: str, config_json: str, phase: str) -> bool:

@@ -227,8 +227,8 @@ class RunStore:
         """One line (:class:`ResultsError`) for a results archive given as a run store."""
         if self.is_archive():
             raise ResultsError(
-                f"store: {str(self.root)!r} is a results archive (no checkpoints to run from) -- run into a run "
-                "store; give the archive to `sleeperstudy report --store` beside it"
+                f"store: {str(self.root)!r} is a results archive (read only) -- run into a run store; give the "
+                "archive to `sleeperstudy report --store` beside it, or `sleeperstudy restore --from` it into the store"
             )
 
     def keys(self) -> list[str]:

@@ -159,3 +159,104 @@ def test_a_mistyped_store_among_several_is_named(tmp_path, cli):
     assert cli("run", STUDY, "--store", store).exit_code == 0
     out = cli("report", STUDY, "--store", store, "--store", tmp_path / "nowhere", "--out", tmp_path / "r")
     assert out.exit_code == 2 and "nowhere" in out.output and "does not exist" in out.output, out.output
+
+
+def _calls(path: Path) -> list[str]:
+    return path.read_text().split("\n")[:-1] if path.exists() else []
+
+
+@pytest.fixture
+def carry_cli(cli, monkeypatch):
+    app = typer.Typer()
+    for name, command in (("run", study_cmds.run_command), ("archive", study_cmds.archive_command),
+                          ("restore", study_cmds.restore_command)):  # fmt: skip
+        app.command(name)(command)
+    runner = CliRunner()
+    return lambda *args: runner.invoke(app, [str(a) for a in args])
+
+
+def test_a_study_restored_from_an_archive_with_checkpoints_reruns_nothing(tmp_path, carry_cli, monkeypatch):
+    """Machine A runs the study and archives it with its final states; machine B restores the
+    archive into an empty store: every run is there, finished, checkpoint included, and `run`
+    calls no phase."""
+    store, archive, other = tmp_path / "runs", tmp_path / "archive", tmp_path / "elsewhere"
+    assert carry_cli("run", STUDY, "--store", store).exit_code == 0
+    out = carry_cli("archive", STUDY, "--store", store, "--to", archive, "--checkpoints")
+    assert out.exit_code == 0, out.output
+    runs = sorted(p.name for p in store.iterdir() if p.is_dir())
+    assert sorted(p.parent.name for p in archive.rglob("checkpoint.h5")) == runs
+    out = carry_cli("restore", STUDY, "--from", archive, "--store", other, "--json")
+    assert out.exit_code == 0, out.output
+    counts = json.loads(out.output)["counts"]
+    assert counts["restored"] == len(runs) and counts["no checkpoint"] == 0
+    for key in runs:
+        assert (other / key / "checkpoint.h5").read_bytes() == (store / key / "checkpoint.h5").read_bytes()
+        assert json.loads((other / key / "status.json").read_text())["state"] == "done"
+    calls = tmp_path / "calls.txt"
+    monkeypatch.setenv("FAKE_CALLS", str(calls))
+    assert carry_cli("run", STUDY, "--store", other).exit_code == 0
+    assert _calls(calls) == []
+
+
+def test_restore_leaves_out_a_run_whose_dependents_would_need_its_missing_checkpoint(tmp_path, carry_cli, monkeypatch):
+    """An archive without checkpoints that lacks one load: the finished loads are restored (no
+    run needs their state), the load's placement and bed are not (the load must start from the
+    placement's checkpoint), so `run` redoes exactly that chain; a run the store holds finished
+    is kept, and a folder that is not an archive is refused in one line."""
+    store, archive, other = tmp_path / "runs", tmp_path / "archive", tmp_path / "elsewhere"
+    assert carry_cli("run", STUDY, "--store", store).exit_code == 0
+    assert carry_cli("archive", STUDY, "--store", store, "--to", archive).exit_code == 0
+    loads = sorted(p.name for p in archive.iterdir() if p.name.startswith("load-"))
+    missing = loads[0]
+    chain = [missing] + [json.loads((store / missing / "spec.json").read_text())["parent"]]
+    chain.append(json.loads((store / chain[1] / "spec.json").read_text())["parent"])
+    shutil.rmtree(archive / missing)
+    out = carry_cli("restore", STUDY, "--from", archive, "--store", other, "--json")
+    assert out.exit_code == 0, out.output
+    action = {r["run"]: r["action"] for r in json.loads(out.output)["runs"]}
+    assert action[missing] == "not archived"
+    assert action[chain[1]] == action[chain[2]] == "no checkpoint"
+    assert {k for k, a in action.items() if a == "restored"} == set(action) - set(chain)
+    calls = tmp_path / "calls.txt"
+    monkeypatch.setenv("FAKE_CALLS", str(calls))
+    assert carry_cli("run", STUDY, "--store", other).exit_code == 0
+    assert sorted(line.split()[1] for line in _calls(calls)) == sorted(chain)
+    again = carry_cli("restore", STUDY, "--from", archive, "--store", other, "--json")
+    assert set(r["action"] for r in json.loads(again.output)["runs"]) == {"kept"}
+    wrong = carry_cli("restore", STUDY, "--from", store, "--store", other)
+    assert wrong.exit_code == 2 and "not a results archive" in wrong.output, wrong.output
+
+
+def test_an_interrupted_run_carried_in_the_archive_resumes_elsewhere_where_it_stopped(tmp_path, carry_cli, monkeypatch):
+    """A sitting ends with a load killed mid-run; `archive --checkpoints` carries it whole (its
+    mid-run checkpoint included) as unfinished; restored into an empty store beside the finished
+    runs, `run` resumes exactly that load from the carried state and redoes nothing else."""
+    from sleeperstudy.config.study import load_study
+    from sleeperstudy.study.executors import run_local
+    from sleeperstudy.study.graph import build_graph
+    from sleeperstudy.study.store import RunStore
+
+    store, archive, other = tmp_path / "runs", tmp_path / "archive", tmp_path / "elsewhere"
+    calls = tmp_path / "calls.txt"
+    monkeypatch.setenv("FAKE_CALLS", str(calls))
+    monkeypatch.setenv("FAKE_KILL_LOAD_AT", "2")  # the 2nd load call dies after its first checkpoint
+    graph = build_graph(load_study(STUDY).expand())
+    assert not run_local(graph, RunStore(store), study_fakes.RUNNERS, workers=2, cores=2).ok
+    monkeypatch.delenv("FAKE_KILL_LOAD_AT")
+    died = [line.split()[1] for line in _calls(calls) if line.startswith("load")][1]
+    assert RunStore(store).state(died) == "interrupted"
+    never_started = {k for k in graph.nodes if RunStore(store).state(k) == "pending"}
+    out = carry_cli("archive", STUDY, "--store", store, "--to", archive, "--checkpoints", "--json")
+    assert out.exit_code == 0, out.output
+    action = {r["run"]: r["action"] for r in json.loads(out.output)["runs"]}
+    assert action[died] == "carried unfinished", action
+    assert (archive / died / "checkpoint.h5").read_bytes() == (store / died / "checkpoint.h5").read_bytes()
+    assert RunStore(archive).state(died) == "interrupted"
+    out = carry_cli("restore", STUDY, "--from", archive, "--store", other, "--json")
+    action = {r["run"]: r["action"] for r in json.loads(out.output)["runs"]}
+    assert action[died] == "restored unfinished", action
+    calls.unlink()
+    again = run_local(graph, RunStore(other), study_fakes.RUNNERS, workers=1)
+    assert again.ok, again.as_dict()
+    assert sorted(line.split()[1] for line in _calls(calls)) == sorted({died} | never_started)
+    assert RunStore(other).summary(died)["resumed"] is True  # continued from the carried checkpoint
