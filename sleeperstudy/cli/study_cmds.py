@@ -335,8 +335,9 @@ def restore_command(
 
     spec, graph = _load(study)
     archive = RunStore(source)
+    if not archive.root.is_dir():
+        _fail(f"--from: {str(source)!r} does not exist -- name the folder `sleeperstudy archive --to` wrote")
     try:
-        archive.require_runs()
         result = restore_runs(graph, archive, RunStore(store))
     except (ValueError, OSError) as err:
         _fail(" ".join(str(err).split()))

@@ -70,7 +70,8 @@ def archive_runs(graph: Any, store: RunStore, dest: Path | str, checkpoints: boo
         key = node.key
         row = {"run": key, "phase": node.phase, "store_mb": _size(store.run_dir(key)) / MB}
         state = store.state(key)
-        if state == "interrupted" and checkpoints and any(store.run_dir(key).glob("*.h5")):
+        unfinished = state == "interrupted" and any(store.run_dir(key).glob("*.h5"))
+        if unfinished and checkpoints and archive.state(key) != "done":  # never over a finished one
             _carry_unfinished(store.run_dir(key), archive.run_dir(key))
             rows.append(row | {"action": "carried unfinished", "archive_mb": _size(archive.run_dir(key)) / MB})
             continue
@@ -97,9 +98,11 @@ def archive_runs(graph: Any, store: RunStore, dest: Path | str, checkpoints: boo
 
 def _copy_run(src: Path, dst: Path, checkpoint: bool) -> None:
     """The run's spec, summary and thinned result (and its checkpoint), then (last) its
-    status: an interrupted copy leaves a run the archive does not count as finished."""
-    dst.mkdir(parents=True, exist_ok=True)
-    (dst / STATUS_FILE).unlink(missing_ok=True)
+    status: an interrupted copy leaves a run the archive does not count as finished. Whatever
+    the archive held of the run before goes first."""
+    if dst.exists():  # an unfinished carry of the run, or an older spec: replaced whole
+        shutil.rmtree(dst)
+    dst.mkdir(parents=True)
     for name in (SPEC_FILE, SUMMARY_FILE):
         data = _read_json(src / name)
         if data is not None:

@@ -225,6 +225,8 @@ def test_restore_leaves_out_a_run_whose_dependents_would_need_its_missing_checkp
     assert set(r["action"] for r in json.loads(again.output)["runs"]) == {"kept"}
     wrong = carry_cli("restore", STUDY, "--from", store, "--store", other)
     assert wrong.exit_code == 2 and "not a results archive" in wrong.output, wrong.output
+    missing = carry_cli("restore", STUDY, "--from", tmp_path / "nowhere", "--store", other)
+    assert missing.exit_code == 2 and "--from" in missing.output and "does not exist" in missing.output
 
 
 def test_an_interrupted_run_carried_in_the_archive_resumes_elsewhere_where_it_stopped(tmp_path, carry_cli, monkeypatch):
