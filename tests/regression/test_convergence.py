@@ -98,7 +98,8 @@ def remesh_table(tmp_path_factory):
     d["placement"]["railhead_shares"] = "consistent"
     base = RunConfig.model_validate(d)
     store = tmp_path_factory.mktemp("remesh")
-    return store, base, run_convergence(base, ["remesh"], {"remesh": REMESH_LEVELS}, store, floor=True)
+    # warm=False: the table fixture's warm-up has compiled every kernel in this process
+    return store, base, run_convergence(base, ["remesh"], {"remesh": REMESH_LEVELS}, store, floor=True, warm=False)
 
 
 def test_mesh_error_falls_from_the_coarsest_to_the_finest_on_one_placed_ballast_state(remesh_table):
@@ -257,7 +258,9 @@ def test_failed_level_is_reported_not_raised(table, monkeypatch, tmp_path):
         return real(cfg, run_dir, placed_dir, progress=progress)
 
     monkeypatch.setattr(protocols, "run_load", unstable)
-    result = run_convergence(base, ["dt_safety"], {"dt_safety": [0.3, 0.05]}, store)
+    # warm=False: the kernels are compiled in this process already, and the warm-up's own tiny
+    # chain (about a minute on two cores) proves nothing here
+    result = run_convergence(base, ["dt_safety"], {"dt_safety": [0.3, 0.05]}, store, warm=False)
     bad = _rows(result, "dt_safety")[0]
     assert bad["status"] == "failed" and "overlap" in bad["error"]
     assert bad["errors"]["worst_rel"] is None  # NaN in the written table
@@ -267,7 +270,7 @@ def test_failed_level_is_reported_not_raised(table, monkeypatch, tmp_path):
 def test_bed_knob_reports_porosity_error_next_to_the_bed_scatter(table):
     store, base, _ = table
     levels = {"free_speed": [2 * base.compaction.free_speed, base.compaction.free_speed]}  # reference: the base bed
-    result = run_convergence(base, ["free_speed"], levels, store, scatter_beds=2)
+    result = run_convergence(base, ["free_speed"], levels, store, scatter_beds=2, warm=False)
     coarse, ref = _rows(result, "free_speed")
     assert coarse["runs"]["bed"] != ref["runs"]["bed"] == chain_keys(base)["bed"]  # a new bed per level
     assert math.isfinite(coarse["errors"]["porosity_abs"]) and ref["errors"]["porosity_abs"] == 0.0
