@@ -85,9 +85,8 @@ def cli(monkeypatch):
     monkeypatch.setattr(study_cmds, "RUNNERS", study_fakes.RUNNERS)
     monkeypatch.setattr(study_cmds, "READER", study_fakes.read_results)
     app = typer.Typer()
-    for name, command in (("run", study_cmds.run_command), ("report", study_cmds.report_command),
-                          ("archive", study_cmds.archive_command)):  # fmt: skip
-        app.command(name)(command)
+    for name in ("run", "report", "archive", "restore"):
+        app.command(name)(getattr(study_cmds, f"{name}_command"))
     runner = CliRunner()
     return lambda *args: runner.invoke(app, [str(a) for a in args])
 
@@ -165,27 +164,17 @@ def _calls(path: Path) -> list[str]:
     return path.read_text().split("\n")[:-1] if path.exists() else []
 
 
-@pytest.fixture
-def carry_cli(cli, monkeypatch):
-    app = typer.Typer()
-    for name, command in (("run", study_cmds.run_command), ("archive", study_cmds.archive_command),
-                          ("restore", study_cmds.restore_command)):  # fmt: skip
-        app.command(name)(command)
-    runner = CliRunner()
-    return lambda *args: runner.invoke(app, [str(a) for a in args])
-
-
-def test_a_study_restored_from_an_archive_with_checkpoints_reruns_nothing(tmp_path, carry_cli, monkeypatch):
+def test_a_study_restored_from_an_archive_with_checkpoints_reruns_nothing(tmp_path, cli, monkeypatch):
     """Machine A runs the study and archives it with its final states; machine B restores the
     archive into an empty store: every run is there, finished, checkpoint included, and `run`
     calls no phase."""
     store, archive, other = tmp_path / "runs", tmp_path / "archive", tmp_path / "elsewhere"
-    assert carry_cli("run", STUDY, "--store", store).exit_code == 0
-    out = carry_cli("archive", STUDY, "--store", store, "--to", archive, "--checkpoints")
+    assert cli("run", STUDY, "--store", store).exit_code == 0
+    out = cli("archive", STUDY, "--store", store, "--to", archive, "--checkpoints")
     assert out.exit_code == 0, out.output
     runs = sorted(p.name for p in store.iterdir() if p.is_dir())
     assert sorted(p.parent.name for p in archive.rglob("checkpoint.h5")) == runs
-    out = carry_cli("restore", STUDY, "--from", archive, "--store", other, "--json")
+    out = cli("restore", STUDY, "--from", archive, "--store", other, "--json")
     assert out.exit_code == 0, out.output
     counts = json.loads(out.output)["counts"]
     assert counts["restored"] == len(runs) and counts["no checkpoint"] == 0
@@ -194,24 +183,24 @@ def test_a_study_restored_from_an_archive_with_checkpoints_reruns_nothing(tmp_pa
         assert json.loads((other / key / "status.json").read_text())["state"] == "done"
     calls = tmp_path / "calls.txt"
     monkeypatch.setenv("FAKE_CALLS", str(calls))
-    assert carry_cli("run", STUDY, "--store", other).exit_code == 0
+    assert cli("run", STUDY, "--store", other).exit_code == 0
     assert _calls(calls) == []
 
 
-def test_restore_leaves_out_a_run_whose_dependents_would_need_its_missing_checkpoint(tmp_path, carry_cli, monkeypatch):
+def test_restore_leaves_out_a_run_whose_dependents_would_need_its_missing_checkpoint(tmp_path, cli, monkeypatch):
     """An archive without checkpoints that lacks one load: the finished loads are restored (no
     run needs their state), the load's placement and bed are not (the load must start from the
     placement's checkpoint), so `run` redoes exactly that chain; a run the store holds finished
     is kept, and a folder that is not an archive is refused in one line."""
     store, archive, other = tmp_path / "runs", tmp_path / "archive", tmp_path / "elsewhere"
-    assert carry_cli("run", STUDY, "--store", store).exit_code == 0
-    assert carry_cli("archive", STUDY, "--store", store, "--to", archive).exit_code == 0
+    assert cli("run", STUDY, "--store", store).exit_code == 0
+    assert cli("archive", STUDY, "--store", store, "--to", archive).exit_code == 0
     loads = sorted(p.name for p in archive.iterdir() if p.name.startswith("load-"))
     missing = loads[0]
     chain = [missing] + [json.loads((store / missing / "spec.json").read_text())["parent"]]
     chain.append(json.loads((store / chain[1] / "spec.json").read_text())["parent"])
     shutil.rmtree(archive / missing)
-    out = carry_cli("restore", STUDY, "--from", archive, "--store", other, "--json")
+    out = cli("restore", STUDY, "--from", archive, "--store", other, "--json")
     assert out.exit_code == 0, out.output
     action = {r["run"]: r["action"] for r in json.loads(out.output)["runs"]}
     assert action[missing] == "not archived"
@@ -219,17 +208,17 @@ def test_restore_leaves_out_a_run_whose_dependents_would_need_its_missing_checkp
     assert {k for k, a in action.items() if a == "restored"} == set(action) - set(chain)
     calls = tmp_path / "calls.txt"
     monkeypatch.setenv("FAKE_CALLS", str(calls))
-    assert carry_cli("run", STUDY, "--store", other).exit_code == 0
+    assert cli("run", STUDY, "--store", other).exit_code == 0
     assert sorted(line.split()[1] for line in _calls(calls)) == sorted(chain)
-    again = carry_cli("restore", STUDY, "--from", archive, "--store", other, "--json")
+    again = cli("restore", STUDY, "--from", archive, "--store", other, "--json")
     assert set(r["action"] for r in json.loads(again.output)["runs"]) == {"kept"}
-    wrong = carry_cli("restore", STUDY, "--from", store, "--store", other)
+    wrong = cli("restore", STUDY, "--from", store, "--store", other)
     assert wrong.exit_code == 2 and "not a results archive" in wrong.output, wrong.output
-    missing = carry_cli("restore", STUDY, "--from", tmp_path / "nowhere", "--store", other)
+    missing = cli("restore", STUDY, "--from", tmp_path / "nowhere", "--store", other)
     assert missing.exit_code == 2 and "--from" in missing.output and "does not exist" in missing.output
 
 
-def test_an_interrupted_run_carried_in_the_archive_resumes_elsewhere_where_it_stopped(tmp_path, carry_cli, monkeypatch):
+def test_an_interrupted_run_carried_in_the_archive_resumes_elsewhere_where_it_stopped(tmp_path, cli, monkeypatch):
     """A sitting ends with a load killed mid-run; `archive --checkpoints` carries it whole (its
     mid-run checkpoint included) as unfinished; restored into an empty store beside the finished
     runs, `run` resumes exactly that load from the carried state and redoes nothing else."""
@@ -248,13 +237,13 @@ def test_an_interrupted_run_carried_in_the_archive_resumes_elsewhere_where_it_st
     died = [line.split()[1] for line in _calls(calls) if line.startswith("load")][1]
     assert RunStore(store).state(died) == "interrupted"
     never_started = {k for k in graph.nodes if RunStore(store).state(k) == "pending"}
-    out = carry_cli("archive", STUDY, "--store", store, "--to", archive, "--checkpoints", "--json")
+    out = cli("archive", STUDY, "--store", store, "--to", archive, "--checkpoints", "--json")
     assert out.exit_code == 0, out.output
     action = {r["run"]: r["action"] for r in json.loads(out.output)["runs"]}
     assert action[died] == "carried unfinished", action
     assert (archive / died / "checkpoint.h5").read_bytes() == (store / died / "checkpoint.h5").read_bytes()
     assert RunStore(archive).state(died) == "interrupted"
-    out = carry_cli("restore", STUDY, "--from", archive, "--store", other, "--json")
+    out = cli("restore", STUDY, "--from", archive, "--store", other, "--json")
     action = {r["run"]: r["action"] for r in json.loads(out.output)["runs"]}
     assert action[died] == "restored unfinished", action
     calls.unlink()
