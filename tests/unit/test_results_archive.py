@@ -221,7 +221,7 @@ def test_restore_leaves_out_a_run_whose_dependents_would_need_its_missing_checkp
 def test_an_interrupted_run_carried_in_the_archive_resumes_elsewhere_where_it_stopped(tmp_path, cli, monkeypatch):
     """A sitting ends with a load killed mid-run; `archive --checkpoints` carries it whole (its
     mid-run checkpoint included) as unfinished; restored into an empty store beside the finished
-    runs, `run` resumes exactly that load from the carried state and redoes nothing else."""
+    runs, `run` resumes that load from the carried state and redoes no finished run."""
     from sleeperstudy.config.study import load_study
     from sleeperstudy.study.executors import run_local
     from sleeperstudy.study.graph import build_graph
@@ -236,7 +236,8 @@ def test_an_interrupted_run_carried_in_the_archive_resumes_elsewhere_where_it_st
     monkeypatch.delenv("FAKE_KILL_LOAD_AT")
     died = [line.split()[1] for line in _calls(calls) if line.startswith("load")][1]
     assert RunStore(store).state(died) == "interrupted"
-    never_started = {k for k in graph.nodes if RunStore(store).state(k) == "pending"}
+    # the pool's other worker may have been cut off mid-run too, or never started its run
+    unfinished = {k for k in graph.nodes if RunStore(store).state(k) != "done"}
     out = cli("archive", STUDY, "--store", store, "--to", archive, "--checkpoints", "--json")
     assert out.exit_code == 0, out.output
     action = {r["run"]: r["action"] for r in json.loads(out.output)["runs"]}
@@ -249,5 +250,5 @@ def test_an_interrupted_run_carried_in_the_archive_resumes_elsewhere_where_it_st
     calls.unlink()
     again = run_local(graph, RunStore(other), study_fakes.RUNNERS, workers=1)
     assert again.ok, again.as_dict()
-    assert sorted(line.split()[1] for line in _calls(calls)) == sorted({died} | never_started)
+    assert sorted(line.split()[1] for line in _calls(calls)) == sorted(unfinished)  # no finished run redone
     assert RunStore(other).summary(died)["resumed"] is True  # continued from the carried checkpoint
