@@ -315,7 +315,8 @@ def archive_command(
         return
     n = result["counts"]
     carried = f", {n['carried unfinished']} unfinished carried" if checkpoints else ""
-    typer.echo(f"archive of {spec.name} in {to}: {n['archived']} run(s) archived, {n['kept']} kept{carried}, "
+    differs = f", {n['differs']} differing from the archived making (left as archived)" if n["differs"] else ""
+    typer.echo(f"archive of {spec.name} in {to}: {n['archived']} run(s) archived, {n['kept']} kept{carried}{differs}, "
                f"{n['not finished']} not finished; {result['archive_mb']:.1f} MB "
                f"(the runs take {result['store_mb']:.1f} MB in the store)")  # fmt: skip
 

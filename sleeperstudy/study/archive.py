@@ -40,7 +40,9 @@ from .store import (
 )
 
 MB = 1e6
-ARCHIVE_ACTIONS = ("archived", "kept", "carried unfinished", "not finished")
+ARCHIVE_ACTIONS = ("archived", "kept", "differs", "carried unfinished", "not finished")
+# what a run's summary may hold differently from one making of the same run to the next
+RUN_TIMING = ("wall_time", "wall_time_this_call", "cpu_time", "resumed", "health", "stages")
 RESTORE_ACTIONS = ("restored", "restored unfinished", "kept", "running", "not archived", "no checkpoint")
 
 
@@ -79,6 +81,11 @@ def archive_runs(graph: Any, store: RunStore, dest: Path | str, checkpoints: boo
             rows.append(row | {"action": "not finished", "archive_mb": 0.0})
             continue
         if archive.state(key) == "done" and archive.spec(key) == store.spec(key):
+            if not _same_result(archive.summary(key), store.summary(key)):
+                # the same run made elsewhere with other bits: neither replaced nor given this
+                # store's state, which would not be the state of the archived results
+                rows.append(row | {"action": "differs", "archive_mb": _size(archive.run_dir(key)) / MB})
+                continue
             if checkpoints:
                 _copy_checkpoint(store.run_dir(key), archive.run_dir(key))
             rows.append(row | {"action": "kept", "archive_mb": _size(archive.run_dir(key)) / MB})
@@ -94,6 +101,15 @@ def archive_runs(graph: Any, store: RunStore, dest: Path | str, checkpoints: boo
         store_mb=sum(r["store_mb"] for r in rows if r["action"] != "not finished"),
         archive_mb=sum(r["archive_mb"] for r in rows),
     )
+
+
+def _same_result(a: dict | None, b: dict | None) -> bool:
+    """Whether two summaries of one run id report the same run (timing aside): every other
+    figure equal, the step count included."""
+    if a is None or b is None:
+        return a is b
+    strip = lambda d: {k: v for k, v in d.items() if k not in RUN_TIMING}  # noqa: E731
+    return strip(a) == strip(b)
 
 
 def _copy_run(src: Path, dst: Path, checkpoint: bool) -> None:

@@ -252,3 +252,21 @@ def test_an_interrupted_run_carried_in_the_archive_resumes_elsewhere_where_it_st
     assert again.ok, again.as_dict()
     assert sorted(line.split()[1] for line in _calls(calls)) == sorted(unfinished)  # no finished run redone
     assert RunStore(other).summary(died)["resumed"] is True  # continued from the carried checkpoint
+
+
+def test_a_run_archived_from_another_making_with_other_results_is_not_given_this_store_s_state(tmp_path, cli):
+    """The same run id made on another machine with other bits (its summary differs beyond
+    timing) stays as archived and gets no checkpoint of this store: the archive never pairs
+    one making's results with another's state."""
+    store, archive = tmp_path / "runs", tmp_path / "archive"
+    assert cli("run", STUDY, "--store", store).exit_code == 0
+    assert cli("archive", STUDY, "--store", store, "--to", archive).exit_code == 0
+    bed = sorted(p.name for p in store.iterdir() if p.name.startswith("bed-"))[0]
+    summary = json.loads((archive / bed / "summary.json").read_text())
+    (archive / bed / "summary.json").write_text(json.dumps(summary | {"clumps": summary["clumps"] + 2}))
+    out = cli("archive", STUDY, "--store", store, "--to", archive, "--checkpoints", "--json")
+    assert out.exit_code == 0, out.output
+    action = {r["run"]: r["action"] for r in json.loads(out.output)["runs"]}
+    assert action[bed] == "differs" and not (archive / bed / "checkpoint.h5").exists()
+    assert {a for k, a in action.items() if k != bed} == {"kept"}
+    assert all((archive / k / "checkpoint.h5").exists() for k in action if k != bed)
