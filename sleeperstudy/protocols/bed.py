@@ -252,10 +252,13 @@ def _compaction_stage(cfg: RunConfig):
             if c.cycles == 0:
                 return
             # the plate moves at most ~0.02 mm between stress checks at plate_speed and a
-            # quarter of free_margin at free_speed, so it never reaches a stone at free_speed
+            # quarter of free_margin at free_speed, so it never reaches a stone at free_speed.
+            # The controller acts where chunks end, so the length is control state: a resume
+            # keeps the round's own, not one from the time step it resumes at
             dt = sc.params[P_DT]
-            step_chunk = max(
-                10, min(chunk, int(2e-5 / (c.plate_speed * dt)), int(c.free_margin / (4 * c.free_speed * dt)))
+            step_chunk = ctl.setdefault(
+                "step_chunk",
+                max(10, min(chunk, int(2e-5 / (c.plate_speed * dt)), int(c.free_margin / (4 * c.free_speed * dt)))),
             )
 
             control = _plate_controller(cfg)

@@ -231,7 +231,8 @@ def push_test(cfg: RunConfig, run_dir: Path, placed_dir: Path, progress=None, ch
             ctl.update(x0=float(sc.bodies.pos[nb, 0].mean()), t_push=sc.time, rows=0, next_row=sc.time,
                        last_force=0.0, last_time=sc.time)  # fmt: skip
         every = lat.travel / lat.speed / SAMPLES_PER_TRAVEL
-        chunk_push = max(10, min(chunk, int(every / sc.params[P_DT])))
+        # rows and the drive's work are taken where chunks end: a resume keeps the push's length
+        chunk_push = ctl.setdefault("chunk_push", max(10, min(chunk, int(every / sc.params[P_DT]))))
 
         def record(s, ctl):
             smp = push_sample(s, slot.model, driven, ctl["x0"])

@@ -3,14 +3,17 @@
 import json
 import os
 import signal
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
 from phase_configs import tiny_config
 
+from sleeperstudy.config.models import RunConfig
+from sleeperstudy.dem.state import P_DT
 from sleeperstudy.io.checkpoint import load_checkpoint
 from sleeperstudy.io.results import phase_summary
-from sleeperstudy.protocols.bed import clump_count, prepare_bed, template_for
+from sleeperstudy.protocols.bed import clump_count, prepare_bed, stages_for, template_for
 from sleeperstudy.protocols.stop import StopRequested
 from sleeperstudy.scene.bed_stats import porosity
 
@@ -116,6 +119,34 @@ def test_sigterm_checkpoints_at_the_next_chunk_and_the_resumed_bed_equals_the_un
     for f in ("pos", "vel", "quat", "angmom"):
         np.testing.assert_array_equal(getattr(got.bodies, f), getattr(ref.bodies, f), err_msg=f)
     assert {st["name"]: st["steps"] for st in s["stages"]} == {st["name"]: st["steps"] for st in beds["a"][0]["stages"]}
+
+
+def test_a_compaction_round_resumed_at_another_time_step_keeps_its_chunk_length(beds):
+    """The plate controller acts where chunks end, so the chunk length is control state: a round
+    resumed after the time step has moved on (it follows the contacts) must not take a length
+    from the new step. (It did: the thesis bed 1 resumed in its first round on one machine went
+    from 2240-step to 2290-step rows there and ended with 9035 clumps against 9037 unresumed.)"""
+    d = tiny_config(1).model_dump()
+    d["compaction"].update(plate_speed=0.01, free_speed=0.05)  # so the length is not the floor of 10
+    cfg = RunConfig.model_validate(d)
+    compaction = dict(stages_for(cfg))["compaction-1"]
+    scene = _state(beds["a"][1])
+    chunks = []
+    job = SimpleNamespace(scene=scene, advance=lambda ctl, chunk, **kw: chunks.append(chunk))
+
+    def cycles_from(ctl):  # the round from its plate cycles on (the plate is in)
+        compaction(job, ctl)
+        return ctl
+
+    inserted = {"sub": 1, "z_start": 0.2, "cycle": 0, "down": True, "peak": []}
+    ctl = cycles_from(dict(inserted))
+    # the round's state as a checkpoint in its cycles holds it (JSON in the file)
+    at_checkpoint = json.loads(json.dumps(ctl | {"sub": 1}))
+    scene.params[P_DT] *= 0.8
+    cycles_from(dict(inserted))  # a round that begins at the new step takes another length ...
+    assert chunks[1] != chunks[0]
+    cycles_from(at_checkpoint)  # ... a resumed one keeps its own
+    assert chunks[2] == chunks[0]
 
 
 def test_porosity_of_a_simple_cubic_packing_is_1_minus_pi_over_6():
