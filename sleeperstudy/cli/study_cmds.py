@@ -419,6 +419,9 @@ def export_paraview_command(
     n = len(result["frames"])
     typer.echo(f"wrote {n} frame(s) to {result['h5']} ({result['megabytes']:.1f} MB, {result['write_time']:.2f} s);")
     typer.echo(f"  open in ParaView: {', '.join(Path(p).name for p in result['xdmf'].values())}")
+    if result["cut_frames"]:
+        cut = result["cut_frames"]
+        typer.echo(f"  left out frames {cut[0]}..{cut[-1]}: their ballast was cut when the run was carried unfinished")
     if not result["stored_frames"]:
         typer.echo("  the run stored no frames, so this is its final state; for every sampling instant delete the")
         typer.echo("  run folder and run it again with --set frames=true (same run id, same results)")

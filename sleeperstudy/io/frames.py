@@ -66,6 +66,18 @@ def frame_indices(path: Path) -> list[int]:
         return sorted(int(k) for k in f[S.FRAMES] if k.isdigit())
 
 
+def cut_frame_indices(path: Path) -> list[int]:
+    """Numbers of the stored frames whose ballast was cut (io/thin.py: a run carried between
+    machines unfinished keeps only the sleeper's part of the frames it had then)."""
+    path = Path(path)
+    if not path.exists():
+        return []
+    with h5py.File(path, "r") as f:
+        if S.FRAMES not in f:
+            return []
+        return sorted(int(k) for k, g in f[S.FRAMES].items() if k.isdigit() and "sphere_radius" not in g)
+
+
 def read_frame(path: Path, index: int) -> tuple[dict[str, np.ndarray], float, str]:
     """(arrays, time [s], label) of frame ``index``."""
     with h5py.File(path, "r") as f:

@@ -153,16 +153,21 @@ def _copy_state(source: Path, target: Path) -> None:
 
 
 def _carry_unfinished(src: Path, dst: Path) -> None:
-    """An interrupted run whole (spec, result file, the checkpoints it resumes from: every file
-    the phase wrote), then its status, so that a restore lets it resume where it stopped on
-    another machine; it replaces what an earlier carry of the run left."""
+    """An interrupted run (spec, result file, the checkpoints it resumes from: every file the
+    phase wrote), then its status, so that a restore lets it resume where it stopped on
+    another machine; it replaces what an earlier carry of the run left. Its result file has
+    its frames cut as an archived run's (a thesis-scale load carries about 1 MB instead of up to
+    70): nothing the run writes later reads an earlier frame, and the report reads only their
+    sleeper part."""
     if dst.exists():
         shutil.rmtree(dst)
     dst.mkdir(parents=True)
     for path in sorted(src.iterdir()):
         if not path.is_file() or path.name in (STATUS_FILE, PROGRESS_FILE, LOCK_FILE):
             continue
-        if path.suffix == ".h5":
+        if path.name == S.RESULT_FILE:
+            copy_thinned(path, dst / path.name)
+        elif path.suffix == ".h5":
             _copy_state(path, dst / path.name)
         else:
             shutil.copyfile(path, dst / path.name)

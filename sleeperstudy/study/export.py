@@ -14,7 +14,7 @@ from ..errors import NotFoundError, ResultsError
 from ..io import schema as S
 from ..io.checkpoint import load_checkpoint
 from ..io.frame_views import frame_views
-from ..io.frames import frame_indices, read_frame, read_frame_static
+from ..io.frames import cut_frame_indices, frame_indices, read_frame, read_frame_static
 from ..io.timeseries import read_summary
 from ..io.xdmf import write_series
 from ..scene.frame import ballast_frame
@@ -79,12 +79,20 @@ def export_paraview(run_dir: Path | str, out: Path | str | None = None, every: i
                     frame: int | None = None) -> dict:  # fmt: skip
     """Write ``<out>/<run>.h5`` and ``<out>/<run>_<view>.xdmf`` for the views of io/frame_views.py
     (default out: ``<run>/paraview``); returns the files, the frames written (number, time,
-    label, spheres), the write time [s] and the size [MB]."""
+    label, spheres), the frames left out because their ballast was cut, the write time [s] and
+    the size [MB]."""
     run_dir = Path(run_dir)
     check_finished(run_dir)
     result = run_dir / S.RESULT_FILE
     stored = frame_indices(result)
-    chosen = select_frames(stored or [0], every, frame)
+    cut = cut_frame_indices(result)
+    whole = [k for k in stored if k not in cut]
+    if cut and (frame in cut or not whole):
+        asked = f"frame {frame}" if frame in cut else "every frame"
+        raise ResultsError(f"export: run {run_dir.name}, {asked} -- the ballast of frames {cut[0]}..{cut[-1]} was cut "
+                           f"when the run was carried to another machine unfinished; whole frames: "
+                           f"{f'{whole[0]}..{whole[-1]}' if whole else 'none'}")  # fmt: skip
+    chosen = select_frames(whole or [0], every, frame)
     out = Path(out) if out is not None else run_dir / "paraview"
     out.mkdir(parents=True, exist_ok=True)
     written: list[dict] = []
@@ -104,4 +112,4 @@ def export_paraview(run_dir: Path | str, out: Path | str | None = None, every: i
     wall = time.perf_counter() - wall
     size = sum(p.stat().st_size for p in [out / f"{run_dir.name}.h5", *files.values()])
     return dict(h5=str(out / f"{run_dir.name}.h5"), xdmf={k: str(v) for k, v in files.items()}, frames=written,
-                stored_frames=len(stored), write_time=wall, megabytes=size / 1e6)  # fmt: skip
+                stored_frames=len(stored), cut_frames=cut, write_time=wall, megabytes=size / 1e6)  # fmt: skip

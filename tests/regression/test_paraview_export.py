@@ -12,6 +12,7 @@ from xdmf_reader import read_xdmf_series
 from sleeperstudy.cli.app import app
 from sleeperstudy.cli.phase_cmds import run_phase
 from sleeperstudy.config.models import RunConfig
+from sleeperstudy.errors import ResultsError
 from sleeperstudy.io.checkpoint import load_checkpoint
 from sleeperstudy.io.frame_views import BALLAST
 from sleeperstudy.io.frames import frame_indices, read_frame
@@ -133,6 +134,51 @@ def test_a_load_run_resumed_mid_cycle_stores_the_frames_of_an_uninterrupted_one(
         assert want.keys() == got.keys()
         for name in want:
             np.testing.assert_array_equal(got[name], want[name], err_msg=f"frame {k} {name}")
+
+
+def test_a_load_carried_unfinished_with_cut_frames_resumes_to_the_uninterrupted_results(store, tmp_path):
+    """`archive --checkpoints` carries a load stopped mid-run with its frames cut to the
+    sleeper's part (a thesis-scale load: about 1 MB instead of up to 70); resumed from that copy
+    it ends with the uninterrupted run's state and samples, its earlier frames cut and the later
+    ones whole."""
+    from sleeperstudy.io.results import read_results
+    from sleeperstudy.io.thin import KEPT_FRAME_ARRAYS
+    from sleeperstudy.study.archive import _carry_unfinished
+
+    cfg, runs, _ = store
+    calls = {"n": 0}
+
+    def interrupt(phase, t, t_end, steps, wall):
+        calls["n"] += 1
+        if phase == "cyclic" and calls["n"] > 30:
+            raise KeyboardInterrupt
+
+    stopped, carried = tmp_path / "stopped", tmp_path / "carried"
+    with pytest.raises(KeyboardInterrupt):
+        cyclic_load(cfg, stopped, runs["placement"], progress=interrupt, checkpoint_every=0.0)
+    _carry_unfinished(stopped, carried)
+    cyclic_load(cfg, carried, runs["placement"])
+    ref, _ = load_checkpoint(runs["load"] / "checkpoint.h5")
+    got, _ = load_checkpoint(carried / "checkpoint.h5")
+    for f in ("pos", "vel", "quat", "angmom"):
+        np.testing.assert_array_equal(getattr(got.bodies, f), getattr(ref.bodies, f), err_msg=f)
+    a, b = read_results(runs["load"]), read_results(carried)
+    for k in ("sample_time", "deflection_z", "pressure", "settlement_left", "force_contacts"):
+        np.testing.assert_array_equal(a[k], b[k], err_msg=k)
+    reference, result = runs["load"] / "result.h5", carried / "result.h5"
+    assert frame_indices(result) == frame_indices(reference)
+    for k in frame_indices(reference):
+        want, got_frame = read_frame(reference, k)[0], read_frame(result, k)[0]
+        keys = {n for n in want if n in KEPT_FRAME_ARRAYS} if k < 2 else set(want)  # frames 0, 1 were carried
+        assert set(got_frame) == keys, k
+        for name in keys:
+            np.testing.assert_array_equal(got_frame[name], want[name], err_msg=f"frame {k} {name}")
+    # ParaView gets the whole frames and is told which were cut; asking for a cut one is one line
+    (carried / "status.json").write_text('{"state": "done"}')  # as `run` marks it; here the phase ran alone
+    out = export_paraview(carried, tmp_path / "pv")
+    assert [f["frame"] for f in out["frames"]] == frame_indices(reference)[2:] and out["cut_frames"] == [0, 1]
+    with pytest.raises(ResultsError, match=r"frame 1 -- the ballast of frames 0\.\.1 was cut"):
+        export_paraview(carried, tmp_path / "pv1", frame=1)
 
 
 def test_cli_thins_with_every_and_bad_input_is_one_line(store, tmp_path):
