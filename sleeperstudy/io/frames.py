@@ -55,27 +55,26 @@ def write_frame_static(path: Path, arrays: dict[str, np.ndarray]) -> None:
             write_array(g, key, value)
 
 
-def frame_indices(path: Path) -> list[int]:
-    """Numbers of the stored frames, ascending (empty without frames)."""
+def _frame_numbers(path: Path, keep=lambda group: True) -> list[int]:
+    """Numbers of the stored frames whose group passes ``keep``, ascending."""
     path = Path(path)
     if not path.exists():
         return []
     with h5py.File(path, "r") as f:
         if S.FRAMES not in f:
             return []
-        return sorted(int(k) for k in f[S.FRAMES] if k.isdigit())
+        return sorted(int(k) for k, g in f[S.FRAMES].items() if k.isdigit() and keep(g))
+
+
+def frame_indices(path: Path) -> list[int]:
+    """Numbers of the stored frames, ascending (empty without frames)."""
+    return _frame_numbers(path)
 
 
 def cut_frame_indices(path: Path) -> list[int]:
     """Numbers of the stored frames whose ballast was cut (io/thin.py: a run carried between
     machines unfinished keeps only the sleeper's part of the frames it had then)."""
-    path = Path(path)
-    if not path.exists():
-        return []
-    with h5py.File(path, "r") as f:
-        if S.FRAMES not in f:
-            return []
-        return sorted(int(k) for k, g in f[S.FRAMES].items() if k.isdigit() and "sphere_radius" not in g)
+    return _frame_numbers(path, keep=lambda group: "sphere_radius" not in group)
 
 
 def read_frame(path: Path, index: int) -> tuple[dict[str, np.ndarray], float, str]:
