@@ -9,10 +9,11 @@ archive holds exactly that, in the store's layout, with ``archive.json`` at its 
 or in earlier sittings whose stores are gone. A run never writes into an archive
 (:meth:`RunStore.require_writable`).
 
-With ``checkpoints`` an archive also keeps each finished run's final state (``checkpoint.h5``,
-about 7 MB for a thesis bed), so that :func:`restore_runs` can put the runs back into a store
-on another machine and the study goes on from them: a placement from a restored bed, the
-loads of a restored placement, bit for bit as if the bed had been prepared there.
+With ``checkpoints`` an archive also keeps the final state (``checkpoint.h5``, about 7 MB for a
+thesis bed) of each finished run that another run of the study starts from, so that
+:func:`restore_runs` can put the runs back into a store on another machine and the study goes
+on from them: a placement from a restored bed, the loads of a restored placement, bit for bit
+as if the bed had been prepared there.
 """
 
 from __future__ import annotations
@@ -53,8 +54,9 @@ def _size(folder: Path) -> int:
 def archive_runs(graph: Any, store: RunStore, dest: Path | str, checkpoints: bool = False) -> dict[str, Any]:
     """Copy every finished run of ``graph`` from ``store`` into the archive ``dest`` (created);
     a run already archived with the same spec is kept (with ``checkpoints``, given its
-    checkpoint if it lacks one). The store's top-level JSON files (the convergence results the
-    report sets beside the bed-to-bed error) are copied too.
+    checkpoint if it lacks one and a run of the graph starts from it). The store's top-level
+    JSON files (the convergence results the report sets beside the bed-to-bed error) are
+    copied too.
 
     Returns the archive, one row per run of the graph (key, phase, action: ``archived``,
     ``kept`` or ``not finished``; MB in the store and in the archive) and the totals.
@@ -68,8 +70,12 @@ def archive_runs(graph: Any, store: RunStore, dest: Path | str, checkpoints: boo
         write_json_atomic(marker, {"kind": "sleeperstudy results archive", "schema_version": S.SCHEMA_VERSION,
                                    "created": time.time()})  # fmt: skip
     rows = []
+    # the final states a later run of the study starts from (beds, placements); a load's is
+    # needed by none (7.5 MB each at thesis scale), so ``checkpoints`` leaves it out
+    started_from = {node.parent for node in graph.order() if node.parent is not None}
     for node in graph.order():
         key = node.key
+        state_needed = checkpoints and key in started_from
         row = {"run": key, "phase": node.phase, "store_mb": _size(store.run_dir(key)) / MB}
         state = store.state(key)
         unfinished = state == "interrupted" and any(store.run_dir(key).glob("*.h5"))
@@ -86,11 +92,11 @@ def archive_runs(graph: Any, store: RunStore, dest: Path | str, checkpoints: boo
                 # store's state, which would not be the state of the archived results
                 rows.append(row | {"action": "differs", "archive_mb": _size(archive.run_dir(key)) / MB})
                 continue
-            if checkpoints:
+            if state_needed:
                 _copy_checkpoint(store.run_dir(key), archive.run_dir(key))
             rows.append(row | {"action": "kept", "archive_mb": _size(archive.run_dir(key)) / MB})
             continue
-        _copy_run(store.run_dir(key), archive.run_dir(key), checkpoints)
+        _copy_run(store.run_dir(key), archive.run_dir(key), state_needed)
         rows.append(row | {"action": "archived", "archive_mb": _size(archive.run_dir(key)) / MB})
     for extra in sorted(store.root.glob("*.json")):
         shutil.copyfile(extra, archive.root / extra.name)

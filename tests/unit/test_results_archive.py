@@ -165,21 +165,23 @@ def _calls(path: Path) -> list[str]:
 
 
 def test_a_study_restored_from_an_archive_with_checkpoints_reruns_nothing(tmp_path, cli, monkeypatch):
-    """Machine A runs the study and archives it with its final states; machine B restores the
-    archive into an empty store: every run is there, finished, checkpoint included, and `run`
-    calls no phase."""
+    """Machine A runs the study and archives it with its final states (those a later run starts
+    from: the beds' and placements', not the loads'); machine B restores the archive into an
+    empty store: every run is there, finished, and `run` calls no phase."""
     store, archive, other = tmp_path / "runs", tmp_path / "archive", tmp_path / "elsewhere"
     assert cli("run", STUDY, "--store", store).exit_code == 0
     out = cli("archive", STUDY, "--store", store, "--to", archive, "--checkpoints")
     assert out.exit_code == 0, out.output
     runs = sorted(p.name for p in store.iterdir() if p.is_dir())
-    assert sorted(p.parent.name for p in archive.rglob("checkpoint.h5")) == runs
+    started_from = sorted(k for k in runs if not k.startswith("load-"))
+    assert sorted(p.parent.name for p in archive.rglob("checkpoint.h5")) == started_from
     out = cli("restore", STUDY, "--from", archive, "--store", other, "--json")
     assert out.exit_code == 0, out.output
     counts = json.loads(out.output)["counts"]
     assert counts["restored"] == len(runs) and counts["no checkpoint"] == 0
     for key in runs:
-        assert (other / key / "checkpoint.h5").read_bytes() == (store / key / "checkpoint.h5").read_bytes()
+        if key in started_from:
+            assert (other / key / "checkpoint.h5").read_bytes() == (store / key / "checkpoint.h5").read_bytes()
         assert json.loads((other / key / "status.json").read_text())["state"] == "done"
     calls = tmp_path / "calls.txt"
     monkeypatch.setenv("FAKE_CALLS", str(calls))
@@ -269,4 +271,5 @@ def test_a_run_archived_from_another_making_with_other_results_is_not_given_this
     action = {r["run"]: r["action"] for r in json.loads(out.output)["runs"]}
     assert action[bed] == "differs" and not (archive / bed / "checkpoint.h5").exists()
     assert {a for k, a in action.items() if k != bed} == {"kept"}
-    assert all((archive / k / "checkpoint.h5").exists() for k in action if k != bed)
+    # the other runs get their state where a later run starts from it (not the loads)
+    assert all((archive / k / "checkpoint.h5").exists() == (not k.startswith("load-")) for k in action if k != bed)
