@@ -58,7 +58,7 @@ def make_report(
     from .cases import amplitude, cases, reference, repeatability
     from .convergence import study_sections
     from .long_runs import long_cases, long_numbers, long_section
-    from .rebin import rebin_section
+    from .rebin import railhead_test, rebin_section
     from .run_time import run_time_section, run_time_totals
     from .summary import bed_statistics, case_numbers, markdown, plastic_cases
     from .variants import variant_section, variant_summary, variants
@@ -120,6 +120,7 @@ def make_report(
         "cost_figures": [str(f) for f in cost_files],
         "long_runs": {c.label: long_numbers(c) for c in long},
         "pressure_rebinned": pressure_rebinned or [],
+        "railhead_test": railhead_test(pressure_rebinned or []),
         "variants": variant_summary(groups, rx),
         "run_times": {"runs": run_times or [], "totals": run_time_totals(run_times or [])},
         **cost_numbers,
