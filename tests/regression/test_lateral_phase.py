@@ -1,6 +1,8 @@
 """The single-sleeper push test (issue 18 item 1, docs/lateral.md) on the tiny box widened for a
 crib: crib filling, the push's force balance, the record, resume, the report and the ids."""
 
+import shutil
+
 import numpy as np
 import pytest
 from phase_configs import tiny_config, tiny_lateral_config
@@ -96,6 +98,58 @@ def test_resume_during_the_push_equals_the_uninterrupted_run(pushed, tmp_path):
     a, b = read_results(ref_dir), read_results(tmp_path)
     for k in ("push_time", "push_force", "push_displacement", "resistance_crib"):
         np.testing.assert_array_equal(a[k], b[k], err_msg=k)
+
+
+class _Stop(Exception):
+    pass
+
+
+def test_a_push_resumed_at_another_time_step_keeps_its_chunk_length(pushed, tmp_path, monkeypatch):
+    """Rows and the drive's work are taken where chunks end, so the push's chunk length is
+    control state: a push resumed after the time step moved (it follows the contacts) keeps the
+    length it began with. The control: the same resume without the saved length takes another."""
+    from sleeperstudy.dem.state import P_DT
+    from sleeperstudy.protocols.job import Job
+
+    root, cfg, _, _ = pushed
+    placed = root / f"placement-{run_id(cfg, 'placement')}"
+    calls, chunks, resumed = {"n": 0}, [], {"forget": False}
+    advance, try_resume = Job.advance, Job.try_resume
+
+    def recording_advance(self, ctl, *a, chunk=2000, **kw):
+        if "chunk_push" in ctl:  # the push stage: its chunk is what this test is about
+            chunks.append(chunk)
+            if resumed.get("done"):
+                raise _Stop  # the resumed push's length is known: no need to run it
+        return advance(self, ctl, *a, chunk=chunk, **kw)
+
+    def resume_at_a_smaller_step(self):
+        found = try_resume(self)
+        if found:
+            self.scene.params[P_DT] *= 0.8
+            if resumed["forget"]:
+                self.ctl.pop("chunk_push")
+            resumed["done"] = True
+        return found
+
+    def interrupt(stage, t, t_end, steps, wall):  # a few chunks into the push
+        calls["n"] += stage == "push"
+        if calls["n"] > 3:
+            raise KeyboardInterrupt
+
+    monkeypatch.setattr(Job, "advance", recording_advance)
+    monkeypatch.setattr(Job, "try_resume", resume_at_a_smaller_step)
+    with pytest.raises(KeyboardInterrupt):
+        push_test(cfg, tmp_path / "a", placed, progress=interrupt, checkpoint_every=0.0)
+    shutil.copytree(tmp_path / "a", tmp_path / "b")
+    with pytest.raises(_Stop):
+        push_test(cfg, tmp_path / "a", placed)
+    resumed.update(forget=True, done=False)
+    with pytest.raises(_Stop):
+        push_test(cfg, tmp_path / "b", placed)
+    began, kept, recomputed = chunks
+    assert kept == began
+    assert recomputed != began  # the test can fail: a length taken anew differs
 
 
 def test_the_push_test_shares_the_bed_and_placement_of_the_cyclic_runs(pushed):
