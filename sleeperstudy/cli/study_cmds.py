@@ -269,11 +269,13 @@ def report_command(
     found = [r for root in roots for r in find_results(root)]
     conv = [r for r in found if r.get("base", {}).get("preset") == ds.attrs.get("preset")]
     rebinned = _rebinned(graph, view, bins) if bins else None
+    from ..report.force_sums import magnitude_rows
     from ..report.run_time import run_times
 
     try:
         result = make_report(ds, out, title=f"Study {spec.name}", upstream_walls=walls, convergence=conv,
-                             pressure_rebinned=rebinned, run_times=run_times(graph, view))  # fmt: skip
+                             pressure_rebinned=rebinned, run_times=run_times(graph, view),
+                             force_magnitudes=magnitude_rows(_finished_loads(graph, view)))  # fmt: skip
     except (ValueError, OSError, RuntimeError, KeyError) as err:
         _fail(" ".join(str(err).split()))
     if lateral is not None:
@@ -364,16 +366,21 @@ def _bin_counts(text: str) -> list[int]:
     return counts
 
 
-def _rebinned(graph, store, bins: list[int]) -> list[dict]:
-    """The finer-bin pressure of every finished load run of the study that stored frames."""
-    from ..report.rebin import rebin_runs
-
+def _finished_loads(graph, store) -> list[tuple[str, Path, object]]:
+    """(label, run dir, RunConfig) of every finished load run of the study, each once."""
     runs = []
     for key in dict.fromkeys(key for _, key in graph.loads):  # a load shared by two points once
         if store.state(key) == "done":
             cfg = graph.nodes[key].config
             runs.append((f"bed {cfg.seed}, {cfg.loading.fmax / 1e3:g} kN ({key})", store.run_dir(key), cfg))
-    rows = rebin_runs(runs, bins)
+    return runs
+
+
+def _rebinned(graph, store, bins: list[int]) -> list[dict]:
+    """The finer-bin pressure of every finished load run of the study that stored frames."""
+    from ..report.rebin import rebin_runs
+
+    rows = rebin_runs(_finished_loads(graph, store), bins)
     if not rows:
         _fail("--pressure-bins: no finished load run of this study stored frames; run it with --set frames=true")
     return rows

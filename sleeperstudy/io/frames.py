@@ -77,14 +77,15 @@ def cut_frame_indices(path: Path) -> list[int]:
     return _frame_numbers(path, keep=lambda group: "sphere_radius" not in group)
 
 
-def read_frame(path: Path, index: int) -> tuple[dict[str, np.ndarray], float, str]:
-    """(arrays, time [s], label) of frame ``index``."""
+def read_frame(path: Path, index: int, names=None) -> tuple[dict[str, np.ndarray], float, str]:
+    """(arrays, time [s], label) of frame ``index``; ``names``: only those arrays (the sleeper's
+    few kilobytes of a thesis frame instead of its megabytes of ballast)."""
     with h5py.File(path, "r") as f:
         name = frame_group(index)
         if name not in f:
             raise ResultsError(f"frames: {path} has no frame {index}")
         g = f[name]
-        arrays = {k: g[k][()] for k in g}
+        arrays = {k: g[k][()] for k in g if names is None or k in names}
         return arrays, float(g.attrs[S.FRAME_TIME_ATTR]), str(g.attrs[S.FRAME_LABEL_ATTR])
 
 

@@ -28,6 +28,7 @@ def make_report(
     upstream_walls: dict[int, float] | None = None,
     convergence: list[dict] | None = None,
     pressure_rebinned: list[dict] | None = None,
+    force_magnitudes: list[dict] | None = None,
     run_times: list[dict] | None = None,
 ) -> dict[str, Any]:
     """Write ``results.nc``, the figures and ``summary.md`` (+ ``summary.json``) into ``out``.
@@ -44,6 +45,9 @@ def make_report(
         ``sleeperstudy convergence`` tables to show next to the bed-to-bed error.
     pressure_rebinned : list of dict, optional
         :func:`sleeperstudy.report.rebin.rebin_runs` rows (pressure in finer bins from frames).
+    force_magnitudes : list of dict, optional
+        :func:`sleeperstudy.report.force_sums.magnitude_rows` rows (the contact forces summed
+        three ways at the extremes, from frames).
     run_times : list of dict, optional
         :func:`sleeperstudy.report.run_time.run_times` rows (each finished run's steps, wall and
         CPU time), for the section "Run time".
@@ -57,6 +61,7 @@ def make_report(
     from . import figures as fg
     from .cases import amplitude, cases, reference, repeatability
     from .convergence import study_sections
+    from .force_sums import magnitude_section, magnitude_test
     from .long_runs import long_cases, long_numbers, long_section
     from .rebin import railhead_test, rebin_section
     from .run_time import run_time_section, run_time_totals
@@ -105,6 +110,7 @@ def make_report(
     names = [f.name for f in files]
     extra_md, cost_files, cost_numbers = study_sections(beds, out, upstream_walls, convergence)
     extra_md = extra_md + (long_section(long) if long else []) + rebin_section(pressure_rebinned or [])
+    extra_md = extra_md + magnitude_section(force_magnitudes or [])
     extra_md = extra_md + variant_section(groups, rx) + run_time_section(run_times or [])
     md = markdown(title, dict(ds.attrs), all_cases, beds, amps, names, extra_md)
     (out / "summary.md").write_text(md, encoding="utf-8")
@@ -121,6 +127,7 @@ def make_report(
         "long_runs": {c.label: long_numbers(c) for c in long},
         "pressure_rebinned": pressure_rebinned or [],
         "railhead_test": railhead_test(pressure_rebinned or []),
+        "force_magnitudes": {"runs": force_magnitudes or [], "beds": magnitude_test(force_magnitudes or [])},
         "variants": variant_summary(groups, rx),
         "run_times": {"runs": run_times or [], "totals": run_time_totals(run_times or [])},
         **cost_numbers,

@@ -36,7 +36,7 @@ def extremes_from_frames(run_dir: Path, length: float, width: float, bins: int) 
     path = Path(run_dir) / S.RESULT_FILE
     rows, is_max, x = [], [], None
     for i in frame_indices(path):
-        arrays, _, label = read_frame(path, i)
+        arrays, _, label = read_frame(path, i, names=("sleeper_contact_point", "sleeper_contact_force"))
         point = arrays.get("sleeper_contact_point", np.zeros((0, 3)))
         force = arrays.get("sleeper_contact_force", np.zeros((0, 3)))
         x, p = binned(point[:, 0], force[:, 2], length, width, bins)

@@ -216,3 +216,22 @@ def test_pressure_rebinned_from_frames_equals_the_runs_own_bins(store):
     assert rows[0]["maxima"] == cfg.loading.cycles
     assert 0.0 <= rows[0]["railhead_peak_share"] <= 1.0
     assert rows[0]["left_peak"] >= rows[0]["left_railhead_bin"]
+
+
+def test_force_sums_from_frames_give_the_runs_own_balance_and_magnitudes_above_it(store):
+    """report.force_sums from the frames: the vertical sum over the applied load is the run's
+    own force balance (its samples, 1e-12), and each contact's |F| >= |F_n| >= 0 makes the
+    magnitude sums bound the vertical one from above."""
+    from sleeperstudy.report.force_sums import frame_sums, magnitude_rows
+
+    cfg, runs, _ = store
+    own = read_group(runs["load"] / "result.h5", "samples")
+    f = frame_sums(runs["load"])
+    np.testing.assert_allclose(f["sum_fz"], own["force_contacts"], rtol=1e-12)
+    np.testing.assert_array_equal(f["applied"], own["force_applied"])
+    assert np.all(f["contacts"] > 0) and np.all(f["sum_abs_f"] >= f["sum_abs_fn"] - 1e-9)
+    assert np.all(f["sum_abs_fn"] >= f["sum_fz"] - 1e-9)
+    (row,) = magnitude_rows([("tiny", runs["load"], cfg)])
+    last = int(np.flatnonzero(f["is_max"])[-1])
+    assert row["sum_fz_excess_max_last"] == pytest.approx(own["force_contacts"][last] / own["force_applied"][last] - 1)
+    assert row["maxima"] == cfg.loading.cycles and row["sum_abs_f_excess_max_mean"] >= row["sum_fz_excess_max_mean"]

@@ -69,3 +69,15 @@ def test_the_bed_test_gives_students_interval_and_holds_only_above_one_and_the_n
     assert wide["low"] < 1.0 and not wide["holds"]
     outboard = railhead_test([_row(s, 1.3 + 0.01 * s, outboard=1.5) for s in (1, 2, 3)])[0]
     assert outboard["low"] > 1.0 and not outboard["holds"]  # near the railheads, not below them
+
+
+def test_the_force_magnitude_test_over_beds_is_students_interval_around_the_beds_mean():
+    from sleeperstudy.report.force_sums import magnitude_test
+
+    rows = [dict(seed=s, fmax=40e3, sum_abs_f_excess_max_mean=e) for s, e in ((1, 0.030), (2, 0.040), (3, 0.035))]
+    (t,) = magnitude_test(rows + [dict(seed=1, fmax=30e3, sum_abs_f_excess_max_mean=0.03)])  # one 30 kN bed: none
+    half = 4.302652729911275 * 0.005 / np.sqrt(3)
+    assert t["excess"] == pytest.approx(0.035) and t["half_width"] == pytest.approx(half, rel=1e-9)
+    assert t["thesis_inside"]  # 4.06 % within 3.5 +- 1.24 %
+    (far,) = magnitude_test([dict(r, sum_abs_f_excess_max_mean=r["sum_abs_f_excess_max_mean"] - 0.02) for r in rows])
+    assert not far["thesis_inside"]
