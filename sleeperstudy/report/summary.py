@@ -98,6 +98,13 @@ def shape_numbers(case: Case) -> dict[str, float]:
         for side in ("left_end_rise", "right_end_rise", "centre_over_left", "centre_over_right"):
             out[f"{side}_{tag}_last"] = shape[side]
         out[f"is_w_absolute_{tag}_last"] = float(shape["is_w_absolute"])
+    # the shape at every peak, not only the last: a W may come and go as the sleeper tilts
+    _, zs = extremes(case.data, "deflection_z", 1)
+    peaks = [w_shape(x, z, -float(rx), float(rx)) for z in zs] if rx is not None else []
+    out["peaks"] = float(len(peaks))
+    out["w_peaks"] = float(sum(p["is_w"] for p in peaks))
+    out["w_absolute_peaks"] = float(sum(p["is_w_absolute"] for p in peaks))
+    out["arch_peaks"] = float(sum(p["is_arch"] for p in peaks))
     return out
 
 
@@ -265,15 +272,18 @@ def _shape_section(all_cases: list[Case]) -> list[str]:
     rows = []
     for c in all_cases:
         n = case_numbers(c)
+        counts = " / ".join(f"{n[k]:.0f}" for k in ("w_peaks", "w_absolute_peaks", "arch_peaks"))
         rows.append([c.label] + [_f(1e3 * n[f"{q}_{tag}_last"], 3) for tag in ("min", "max")
                                  for q in ("w_centre_rise", "w_end_rise", "tilt")]
-                    + ["yes" if n["is_w_max_last"] else "no"])  # fmt: skip
+                    + ["yes" if n["is_w_max_last"] else "no", f"{counts} of {n['peaks']:.0f}"])  # fmt: skip
     header = ["run", "centre rise at min [mm]", "end rise at min [mm]", "tilt at min [mm]",
-              "centre rise at max [mm]", "end rise at max [mm]", "tilt at max [mm]", "W at max"]  # fmt: skip
+              "centre rise at max [mm]", "end rise at max [mm]", "tilt at max [mm]", "W at max",
+              "peaks with a W / a W on both sides / an arch"]  # fmt: skip
     lines += _table(header, rows)
     lines += ["", "Rises: centre (midway between the railheads) and mean of the end stations above the mean "
               "railhead height of the bottom profile; W when both are positive (the thesis: a W after "
-              "consolidation, more pronounced at peak load). Tilt: right minus left railhead height.", ""]  # fmt: skip
+              "consolidation, more pronounced at peak load). Tilt: right minus left railhead height. Arch: the "
+              "centre above the railheads and the ends below them, bent the other way from a W.", ""]  # fmt: skip
     rows = []
     for c in all_cases:
         n = case_numbers(c)

@@ -7,7 +7,9 @@ centre and both ends higher. From one profile z(x) (bottom height per station):
   (< 0: the middle sags below the railheads, a U: the sleeper rests on its rail seats);
 - ``end_rise`` = mean z of the two end stations - z(railheads): > 0 when the ends lift;
 - ``tilt`` = z(right railhead) - z(left railhead) (the slope the thesis sees along the sleeper);
-- ``is_w``: both rises > 0.
+- ``is_w``: both rises > 0;
+- ``is_arch``: the centre above the railheads and the ends below them: bent the other way
+  from a W, as a sleeper bearing on its centre (centre-bound) bends under its rail loads.
 
 Against the chord through the railheads a tilted sleeper can look like a W when it is not one,
 so each side is also measured against its own railhead (absolute profile):
@@ -30,8 +32,8 @@ def w_shape(x: np.ndarray, z: np.ndarray, x_left: float, x_right: float) -> dict
     z = np.asarray(z, dtype=float)
     if x.size < 3 or not (np.isfinite(x).all() and np.isfinite(z).all()):
         nan = float("nan")
-        return dict(centre_rise=nan, end_rise=nan, tilt=nan, is_w=False, left_end_rise=nan, right_end_rise=nan,
-                    centre_over_left=nan, centre_over_right=nan, is_w_absolute=False)  # fmt: skip
+        return dict(centre_rise=nan, end_rise=nan, tilt=nan, is_w=False, is_arch=False, left_end_rise=nan,
+                    right_end_rise=nan, centre_over_left=nan, centre_over_right=nan, is_w_absolute=False)  # fmt: skip
     z_l = float(np.interp(x_left, x, z))
     z_r = float(np.interp(x_right, x, z))
     z_rail = 0.5 * (z_l + z_r)
@@ -41,4 +43,5 @@ def w_shape(x: np.ndarray, z: np.ndarray, x_left: float, x_right: float) -> dict
     sides = dict(left_end_rise=float(z[0]) - z_l, right_end_rise=float(z[-1]) - z_r,
                  centre_over_left=z_c - z_l, centre_over_right=z_c - z_r)  # fmt: skip
     return dict(centre_rise=centre, end_rise=ends, tilt=z_r - z_l, is_w=bool(centre > 0.0 and ends > 0.0),
-                **sides, is_w_absolute=bool(all(v > 0.0 for v in sides.values())))  # fmt: skip
+                is_arch=bool(centre > 0.0 and ends < 0.0), **sides,
+                is_w_absolute=bool(all(v > 0.0 for v in sides.values())))  # fmt: skip

@@ -66,3 +66,14 @@ def test_a_level_w_is_a_w_on_both_sides():
     s = w_shape(x, z, -RAIL, RAIL)
     assert s["is_w"] and s["is_w_absolute"]
     assert s["centre_over_left"] == pytest.approx(s["centre_over_right"], abs=1e-15)
+
+
+def test_a_centre_bound_arch_is_the_centre_up_and_the_ends_down_and_no_w():
+    """Centre 1.0 mm and ends -0.6 mm against the railheads (revision-1 thesis bed 1 at its
+    peaks): bent the other way from a W."""
+    x, z = _piecewise(z_end=-1.6e-3, z_rail_left=-1.0e-3, z_centre=0.0, z_rail_right=-1.0e-3)
+    s = w_shape(x, z, -RAIL, RAIL)
+    assert s["centre_rise"] == pytest.approx(1.0e-3, abs=1e-12) and s["end_rise"] == pytest.approx(-0.6e-3, abs=1e-12)
+    assert s["is_arch"] and not s["is_w"]
+    w = w_shape(*_piecewise(z_end=0.5e-3, z_rail_left=-1.0e-3, z_centre=0.2e-3, z_rail_right=-1.0e-3), -RAIL, RAIL)
+    assert not w["is_arch"]

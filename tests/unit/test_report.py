@@ -90,6 +90,7 @@ def test_summary_tables_put_our_numbers_next_to_the_thesis(quick_report):
     # the fakes bend a Gaussian dip at each railhead: a W at peak load, 0.2 mm deep
     assert run["is_w_max_last"] == 1.0 and 0.1e-3 < run["w_centre_rise_max_last"] < 0.2e-3
     assert 0.1e-3 < run["w_end_rise_max_last"] < 0.2e-3 and abs(run["tilt_max_last"]) < 1e-12
+    assert run["w_peaks"] == run["peaks"] > 0 and run["arch_peaks"] == 0  # the same W at every peak
     assert "## Deflection shape after the last cycle" in md
     stats = result["bed_statistics"]["bed_porosity"]
     assert stats["n"] == 2 and stats["ci95_low"] < stats["mean"] < stats["ci95_high"]
