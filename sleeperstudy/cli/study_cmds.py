@@ -271,11 +271,17 @@ def report_command(
     rebinned = _rebinned(graph, view, bins) if bins else None
     from ..report.force_sums import magnitude_rows
     from ..report.run_time import run_times
+    from ..report.surface import bed_surfaces
+
+    beds = [
+        (n.config.seed, view.run_dir(n.key), n.config) for n in graph.by_phase("bed") if view.state(n.key) == "done"
+    ]
 
     try:
         result = make_report(ds, out, title=f"Study {spec.name}", upstream_walls=walls, convergence=conv,
                              pressure_rebinned=rebinned, run_times=run_times(graph, view),
-                             force_magnitudes=magnitude_rows(_finished_loads(graph, view)))  # fmt: skip
+                             force_magnitudes=magnitude_rows(_finished_loads(graph, view)),
+                             bed_surfaces=bed_surfaces(beds))  # fmt: skip
     except (ValueError, OSError, RuntimeError, KeyError) as err:
         _fail(" ".join(str(err).split()))
     if lateral is not None:

@@ -29,6 +29,7 @@ def make_report(
     convergence: list[dict] | None = None,
     pressure_rebinned: list[dict] | None = None,
     force_magnitudes: list[dict] | None = None,
+    bed_surfaces: dict[int, dict] | None = None,
     run_times: list[dict] | None = None,
 ) -> dict[str, Any]:
     """Write ``results.nc``, the figures and ``summary.md`` (+ ``summary.json``) into ``out``.
@@ -48,6 +49,8 @@ def make_report(
     force_magnitudes : list of dict, optional
         :func:`sleeperstudy.report.force_sums.magnitude_rows` rows (the contact forces summed
         three ways at the extremes, from frames).
+    bed_surfaces : dict, optional
+        :func:`sleeperstudy.report.surface.bed_surfaces` (each bed's surface under the sleeper).
     run_times : list of dict, optional
         :func:`sleeperstudy.report.run_time.run_times` rows (each finished run's steps, wall and
         CPU time), for the section "Run time".
@@ -66,6 +69,7 @@ def make_report(
     from .rebin import railhead_test, rebin_section
     from .run_time import run_time_section, run_time_totals
     from .summary import bed_statistics, case_numbers, markdown, plastic_cases
+    from .surface import surface_section
     from .variants import variant_section, variant_summary, variants
 
     out = Path(out)
@@ -111,6 +115,8 @@ def make_report(
     extra_md, cost_files, cost_numbers = study_sections(beds, out, upstream_walls, convergence)
     extra_md = extra_md + (long_section(long) if long else []) + rebin_section(pressure_rebinned or [])
     extra_md = extra_md + magnitude_section(force_magnitudes or [])
+    shapes = {c.seed: case_numbers(c) for c in beds}
+    extra_md = extra_md + surface_section(bed_surfaces or {}, shapes)
     extra_md = extra_md + variant_section(groups, rx) + run_time_section(run_times or [])
     md = markdown(title, dict(ds.attrs), all_cases, beds, amps, names, extra_md)
     (out / "summary.md").write_text(md, encoding="utf-8")
@@ -128,6 +134,7 @@ def make_report(
         "pressure_rebinned": pressure_rebinned or [],
         "railhead_test": railhead_test(pressure_rebinned or []),
         "force_magnitudes": {"runs": force_magnitudes or [], "beds": magnitude_test(force_magnitudes or [])},
+        "bed_surfaces": {str(k): v for k, v in (bed_surfaces or {}).items()},
         "variants": variant_summary(groups, rx),
         "run_times": {"runs": run_times or [], "totals": run_time_totals(run_times or [])},
         **cost_numbers,

@@ -8,13 +8,18 @@ Definitions (docs/bed.md):
 - porosity (interior): the same in a sampling box inset from the side walls by
   max(0.1 m, 1.5 major axes), from z = 1 major axis up to height - 1 major axis (away
   from the wall and surface layers, where the packing is looser within about one stone);
-- coordination: 2 x (sphere-sphere contacts between different clumps) / clumps.
+- coordination: 2 x (sphere-sphere contacts between different clumps) / clumps;
+- the surface under the sleeper (``footprint_surface``): the height map of the stone tops
+  over the sleeper's footprint, its 90th percentile per zone (the high points a sleeper
+  lowered onto the bed bears on first): the middle (|x| < the railheads' distance / 3), the
+  rail seats (within 0.13 m of each railhead) and the ends (the outer 0.26 m).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from ..dem.surface import height_map
 from ..dem.volume import sphere_volume_in_box
 
 
@@ -60,3 +65,31 @@ def bed_statistics(scene, length: float, width: float, major_axis: float) -> dic
         interior_box=[list(lo), list(hi)],
         coordination=2.0 * contacts / nb if nb else 0.0,
     )
+
+
+# the share of a zone's surface that lies above its level: the top tenth, where a flat sleeper
+# bottom lowered onto the stones bears first
+SURFACE_QUANTILE = 90.0
+
+
+def footprint_surface(pos, radius, length: float, width: float, railhead_x: float, spacing: float = 0.005) -> dict:
+    """The bed's surface under a sleeper of ``length`` x ``width`` centred on the origin: the
+    90th percentile of the height map [m] in the middle, at the rail seats and at the ends,
+    and the middle's and the ends' rise over the seats. A middle above the seats is a sleeper
+    landing on its centre (its loads then bend it into an arch, not a W)."""
+    nx, ny = max(1, int(round(length / spacing))), max(1, int(round(width / spacing)))
+    grid = np.full((nx, ny), -np.inf)
+    x0, y0 = -0.5 * length, -0.5 * width
+    height_map(np.ascontiguousarray(pos, float), np.ascontiguousarray(radius, float), x0, y0, length / nx,
+               grid)  # fmt: skip
+    x = x0 + (np.arange(nx) + 0.5) * (length / nx)
+    zones = {"middle": np.abs(x) < railhead_x / 3.0, "seats": np.abs(np.abs(x) - railhead_x) < 0.13,
+             "ends": np.abs(x) > 0.5 * length - 0.26}  # fmt: skip
+    out = {}
+    for name, cols in zones.items():
+        z = grid[cols].ravel()
+        z = z[np.isfinite(z)]
+        out[f"surface_{name}"] = float(np.percentile(z, SURFACE_QUANTILE)) if z.size else float("nan")
+    out["surface_middle_over_seats"] = out["surface_middle"] - out["surface_seats"]
+    out["surface_ends_over_seats"] = out["surface_ends"] - out["surface_seats"]
+    return out
