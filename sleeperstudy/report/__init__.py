@@ -94,6 +94,7 @@ def make_report(
         fg.group_contacts_time(beds, out),
         fg.group_contacts_extremes(beds, out, 35, [f"bed {c.seed}" for c in beds], "contacts for the beds"),
         fg.group_settlement(beds, out, 36, [f"bed {c.seed}" for c in beds], "railhead settlement for the beds"),
+        fg.group_deflection(beds, out, rx),
         fg.group_contacts_extremes(amps, out, 37, [f"{c.fmax / 1e3:g} kN" for c in amps], "contacts per F_max"),
         fg.group_settlement(amps, out, 38, [f"{c.fmax / 1e3:g} kN" for c in amps], "settlement per F_max"),
         fg.amplitude_pressure(amps, out, rx),

@@ -211,6 +211,29 @@ def group_settlement(group: list[Case], out: Path, fig_no: int, labels: list[str
     return _save(fig, out, name)
 
 
+def group_deflection(group: list[Case], out: Path, railhead_x: float | None) -> Path:
+    """The beds' sleeper shapes at the first (dotted) and last (solid) peak, each profile minus
+    its mean railhead height: a W has the centre and the ends above zero, an arch the centre
+    above and the ends below (the thesis shows one bed's, figure 30, and states a W for all)."""
+    x = station_axis(group[0].data, "x", "deflection_x") if group else np.zeros(0)
+    fig, ax = plt.subplots(figsize=(7, 3.5))
+    for colour, case in zip(_colours(len(group)), group):
+        _, z = extremes(case.data, "deflection_z", 1)
+        if not len(z) or railhead_x is None:
+            continue
+        for prof, ls in ((z[0], ":"), (z[-1], "-")):
+            rail = 0.5 * (np.interp(-railhead_x, x, prof) + np.interp(railhead_x, x, prof))
+            ax.plot(x, 1e3 * (prof - rail), ls=ls, color=colour, label=f"bed {case.seed}" if ls == "-" else None)
+    ax.axhline(0.0, color="k", lw=0.6)
+    _railheads(ax, railhead_x)
+    ax.set(xlabel="x along the sleeper [m]", ylabel="bottom height above the railheads [mm]")
+    fmax = f" ({group[0].fmax / 1e3:g} kN)" if group else ""
+    ax.set_title(f"Sleeper shape at the first (dotted) and last (solid) peak, per bed{fmax}", fontsize=9)
+    ax.legend(fontsize=7, ncol=3)
+    ax.grid(alpha=0.3)
+    return _save(fig, out, "beds_deflection_max.png")
+
+
 def amplitude_pressure(group: list[Case], out: Path, railhead_x: float | None) -> Path:
     """Figure 39: pressure at the maximum load of the last cycle, one line per F_max."""
     fig, ax = plt.subplots(figsize=(7, 3.5))

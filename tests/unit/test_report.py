@@ -37,6 +37,7 @@ FIGURES = [
     "fig34_beds_contacts_time.png",
     "fig35_beds_contacts_extremes.png",
     "fig36_beds_settlement.png",
+    "beds_deflection_max.png",
     "fig37_amplitude_contacts.png",
     "fig38_amplitude_settlement.png",
     "fig39_amplitude_pressure.png",
