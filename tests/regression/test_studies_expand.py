@@ -82,4 +82,4 @@ def test_real_small_preset_end_to_end(tmp_path):
     ds = build_dataset(graph, store, study=study)
     result = make_report(ds, tmp_path / "report")
     assert roundtrip_problems(ds, result["netcdf"]) == []
-    assert len(result["figures"]) == 15 and all(Path(f).stat().st_size > 10_000 for f in result["figures"])
+    assert len(result["figures"]) == 16 and all(Path(f).stat().st_size > 10_000 for f in result["figures"])

@@ -55,7 +55,7 @@ def test_run_rerun_status_report(app, tmp_path):
     status = _json(app, ["status", QUICK, "--store", store])
     assert status["states"] == {"done": 8}
     report = _json(app, ["report", QUICK, "--store", store, "--out", str(tmp_path / "rep")])
-    assert len(report["figures"]) == 15 and Path(report["netcdf"]).exists()
+    assert len(report["figures"]) == 16 and Path(report["netcdf"]).exists()
     plain = CliRunner().invoke(app, ["status", QUICK, "--store", store])
     assert plain.exit_code == 0 and "8 done" in plain.stdout
 
