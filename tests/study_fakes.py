@@ -17,7 +17,8 @@ Behaviour switches (environment variables, inherited by pool workers):
   test decides when the first writer finishes, however slowly the others start;
 - ``FAKE_LOAD_UNTIL_STOPPED``: a file; a load that starts afresh writes it, then steps in
   chunks of 10 ms (up to 60 s) inside a stop region (``protocols.stop``) until a stop signal
-  asks it to stop, then writes its checkpoint (``stopped = 1``) and stops like a real phase.
+  asks it to stop, then writes its checkpoint (``stopped = 1``) and stops like a real phase;
+- ``FAKE_ONLY_FIRST_LOAD_UNTIL_STOPPED``: with the switch above, only the first load call does.
 """
 
 from __future__ import annotations
@@ -198,7 +199,8 @@ def fake_load(config, run_dir, placed_dir, progress=None) -> dict:
         if kill_at and calls == kill_at:
             os._exit(9)  # killed mid-run: a checkpoint exists, no result, status still "running"
     started = os.environ.get("FAKE_LOAD_UNTIL_STOPPED")
-    if started and not resumed:
+    only_first = os.environ.get("FAKE_ONLY_FIRST_LOAD_UNTIL_STOPPED")
+    if started and not resumed and (not only_first or calls == 1):
         _run_until_stopped(ck, Path(started))
     if progress:
         progress(3, 4)

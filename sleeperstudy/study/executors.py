@@ -254,7 +254,7 @@ def run_local(
                 try:
                     running[submit(node, t)] = (node, t)
                 except BrokenProcessPool:  # the pool broke between two waits: retry in a fresh one
-                    pool.shutdown(wait=True, cancel_futures=True)
+                    _discard_broken(pool)
                     pool = new_pool()
                     running[submit(node, t)] = (node, t)
             if not running:
@@ -289,7 +289,7 @@ def run_local(
                 _mark_blocked(graph, node.key, outcome, reporter, f"upstream {node.key} did not finish")
                 pending = [n for n in pending if n.key not in outcome.states]
             if broken:  # every run in flight died with the pool; carry on with a fresh pool
-                pool.shutdown(wait=True, cancel_futures=True)
+                _discard_broken(pool)
                 pool = new_pool()
         if pending:  # stopped before the end (a stop that came as the last run ended stops nothing)
             graceful_stop.check()
@@ -302,6 +302,18 @@ def run_local(
         loans.close()
         reporter.close()
     return outcome
+
+
+def _discard_broken(pool: ProcessPoolExecutor) -> None:
+    """Shut down a pool one of whose workers died. Python's pool ends the others with SIGTERM
+    and waits for them, but a worker takes SIGTERM as a stop request (protocols.stop): it stops
+    its run after a checkpoint and then waits for work that never comes, and the shutdown with
+    it, for ever. So the workers still alive are killed outright; their runs were reported
+    interrupted with the pool, and resume from their last checkpoint (written atomically)."""
+    for process in list((getattr(pool, "_processes", None) or {}).values()):
+        if process.is_alive():
+            process.kill()
+    pool.shutdown(wait=True, cancel_futures=True)
 
 
 def _ask_workers_to_stop(pool: ProcessPoolExecutor, store: RunStore, keys: list[str], asked: set[int]) -> set[int]:

@@ -91,6 +91,32 @@ def test_killed_mid_run_resumes_without_redoing_finished_runs(tmp_path, calls, m
     assert store.status(died)["attempts"] == 2
 
 
+def test_a_worker_dying_while_another_runs_ends_the_study_with_both_runs_resumable(tmp_path, calls, monkeypatch):
+    """A pool worker dies while the other is inside a run: the pool breaks, Python ends the
+    other worker with SIGTERM (a stop request to it), and the study must end -- not wait for a
+    worker of the broken pool -- with both runs interrupted and resumable. (CI once hung
+    here: a surviving worker asleep on the pool's queue, the pool's shutdown joining it; the
+    executor now kills the survivors of a broken pool, executors._discard_broken.)"""
+    graph, store = _quick_graph(), RunStore(tmp_path / "runs")
+    monkeypatch.setenv("FAKE_LOAD_UNTIL_STOPPED", str(tmp_path / "load_started"))
+    monkeypatch.setenv("FAKE_ONLY_FIRST_LOAD_UNTIL_STOPPED", "1")
+    monkeypatch.setenv("FAKE_KILL_LOAD_AT", "2")
+    result = {}
+    study = threading.Thread(
+        target=lambda: result.update(out=run_local(graph, store, study_fakes.RUNNERS, workers=2, cores=2)),
+        daemon=True,
+    )
+    study.start()
+    study.join(timeout=45)  # the running load would run 60 s, and the old code waited for it
+    assert not study.is_alive(), "the study waited for a worker of its broken pool"
+    out = result["out"]
+    assert not out.ok
+    interrupted = [k for k, v in out.states.items() if v == "interrupted"]
+    assert len(interrupted) == 2 and all(store.state(k) == "interrupted" for k in interrupted)
+    monkeypatch.delenv("FAKE_KILL_LOAD_AT")
+    assert run_local(graph, store, study_fakes.RUNNERS, workers=1).ok  # both resume and finish
+
+
 def _sigterm_once_a_load_runs(started: Path) -> threading.Thread:
     """SIGTERM to this (the study's) process once a load has started."""
 
