@@ -36,10 +36,13 @@ def _add_force_and_moment(f0, f1, f2, t0, t1, t2, g0, g1, g2, a0, a1, a2):
     return f0 + g0, f1 + g1, f2 + g2, t0 + (a1 * g2 - a2 * g1), t1 + (a2 * g0 - a0 * g2), t2 + (a0 * g1 - a1 * g0)
 
 
-@jit
+@inlined
 def _gather_pairs(s, X0, X1, X2, start, tstart, tpair, pforce, ppoint):
     """Force and torque about the body centre X of sphere s's pair contacts, rows (where s
-    is i) then transpose rows (where s is j, force negated)."""
+    is i) then transpose rows (where s is j, force negated).
+
+    Inlined: LLVM left it a call per sphere (its ~40 arguments and six results passed through
+    memory), which cost about a fifth of the sphere totals (docs/benchmarks.md)."""
     f0 = 0.0
     f1 = 0.0
     f2 = 0.0
