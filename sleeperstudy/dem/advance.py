@@ -8,7 +8,7 @@ import numpy as np
 
 from ._jit import BLOCK, dual, folded, jit, prange, specialised
 from .contact.law import _hertzian
-from .contact.pairs import pair_forces, pair_forces_serial
+from .contact.pairs import pair_forces, pair_forces_linear, pair_forces_linear_serial, pair_forces_serial
 from .contact.sphere_totals import sphere_block, sphere_block_linear
 from .integrate_batched import integrate_block_batched
 from .state import (
@@ -66,6 +66,9 @@ def _add_nothing(r0, r1, extra, bodies, spheres, laws):
 # ballast scene; the coupled scene's twin (dem.advance_sleeper) adds the sleeper's reactions
 extra_rows = _no_rows
 add_extra = _add_nothing
+# False in the twins compiled for scenes whose wall law has no damage (see
+# dem.contact.pairs.HERTZIAN_CHAIN): the Hertzian sphere block is then never typed
+HERTZIAN_CHAIN = True
 
 
 def _totals_and_bodies(bodies, spheres, pairs, walls, mats, params, laws, extra):
@@ -97,7 +100,7 @@ def _totals_and_bodies(bodies, spheres, pairs, walls, mats, params, laws, extra)
         c = folded(q, nblocks)
         lo = c * BLOCK
         hi = min(nb, lo + BLOCK)
-        if hertzian:
+        if HERTZIAN_CHAIN and hertzian:
             w, work[c, 0], work[c, 1], work[c, 2], work[c, 4] = sphere_block(
                 first[lo], first[hi], bodies, spheres, pairs, walls, mats, dt, xi, model, law
             )
@@ -122,6 +125,9 @@ def _totals_and_bodies(bodies, spheres, pairs, walls, mats, params, laws, extra)
 
 
 totals_and_bodies, totals_and_bodies_serial = dual(_totals_and_bodies)
+totals_and_bodies_linear, totals_and_bodies_linear_serial = dual(
+    specialised(_totals_and_bodies, "_linear_chain", HERTZIAN_CHAIN=False)
+)
 
 
 @jit
@@ -164,5 +170,23 @@ advance_ballast_serial = jit(
     specialised(
         advance_ballast.py_func, "_serial_only",
         pair_forces=pair_forces_serial, totals_and_bodies=totals_and_bodies_serial,
+    )
+)  # fmt: skip
+
+
+# the step loops of a scene whose pair and wall laws have no damage (dem.contact.law.is_linear,
+# chosen in Python): no Hertzian block is compiled or loaded for them (docs/benchmarks.md)
+advance_ballast_linear = jit(
+    specialised(
+        advance_ballast.py_func, "_linear_chain",
+        pair_forces=pair_forces_linear, pair_forces_serial=pair_forces_linear_serial,
+        totals_and_bodies=totals_and_bodies_linear, totals_and_bodies_serial=totals_and_bodies_linear_serial,
+    )
+)  # fmt: skip
+advance_ballast_serial_linear = jit(
+    specialised(
+        advance_ballast.py_func, "_serial_only_linear_chain",
+        pair_forces=pair_forces_linear_serial, pair_forces_serial=pair_forces_linear_serial,
+        totals_and_bodies=totals_and_bodies_linear_serial, totals_and_bodies_serial=totals_and_bodies_linear_serial,
     )
 )  # fmt: skip

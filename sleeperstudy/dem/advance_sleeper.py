@@ -13,14 +13,16 @@ import math
 from . import advance
 from ._jit import dual, jit, specialised
 from .advance import check_step
-from .contact.law import _hertzian
-from .contact.pairs import pair_forces, pair_forces_serial
+from .contact.law import _hertzian, is_linear
+from .contact.pairs import pair_forces, pair_forces_linear, pair_forces_linear_serial, pair_forces_serial
 from .contact.sleeper import (
     add_reactions,
     node_displacement2,
     parallel_pays,
     reaction_rows,
     sleeper_contact_forces,
+    sleeper_contact_forces_linear,
+    sleeper_contact_forces_linear_serial,
     sleeper_contact_forces_serial,
 )
 from .integrate import sign
@@ -29,7 +31,9 @@ from .links_batched import link_constants, link_range_batched
 from .load_table import add_table_loads, table_load_power
 from .state import (
     DRIVEN,
+    FAMILY_PAIR,
     FAMILY_SLEEPER,
+    FAMILY_WALL,
     L_MODEL,
     OK,
     P_DAMPING,
@@ -227,6 +231,10 @@ def _add_sleeper_reactions(r0, r1, sc, bodies, spheres, laws):
 coupled_totals_and_bodies, coupled_totals_and_bodies_serial = dual(
     specialised(advance._totals_and_bodies, "_coupled", extra_rows=reaction_rows, add_extra=_add_sleeper_reactions)
 )
+coupled_totals_and_bodies_linear, coupled_totals_and_bodies_linear_serial = dual(
+    specialised(advance._totals_and_bodies, "_coupled_linear_chain", extra_rows=reaction_rows,
+                add_extra=_add_sleeper_reactions, HERTZIAN_CHAIN=False)
+)  # fmt: skip
 
 
 @jit
@@ -292,10 +300,39 @@ coupled_steps_serial = jit(
 )  # fmt: skip
 
 
+# the coupled loops of a scene none of whose laws (pairs, walls, sleeper) has damage, chosen in
+# Python: the Hertzian laws' code is never compiled or loaded for them (dem.contact.law.is_linear)
+coupled_steps_linear = jit(
+    specialised(
+        coupled_steps.py_func, "_linear_chain", pair_forces=pair_forces_linear,
+        pair_forces_serial=pair_forces_linear_serial, sleeper_contact_forces=sleeper_contact_forces_linear,
+        sleeper_contact_forces_serial=sleeper_contact_forces_linear_serial,
+        coupled_totals_and_bodies=coupled_totals_and_bodies_linear,
+        coupled_totals_and_bodies_serial=coupled_totals_and_bodies_linear_serial,
+    )
+)  # fmt: skip
+coupled_steps_serial_linear = jit(
+    specialised(
+        coupled_steps.py_func, "_serial_only_linear_chain", pair_forces=pair_forces_linear_serial,
+        pair_forces_serial=pair_forces_linear_serial, sleeper_contact_forces=sleeper_contact_forces_linear_serial,
+        sleeper_contact_forces_serial=sleeper_contact_forces_linear_serial,
+        coupled_totals_and_bodies=coupled_totals_and_bodies_linear_serial,
+        coupled_totals_and_bodies_serial=coupled_totals_and_bodies_linear_serial,
+    )
+)  # fmt: skip
+
+
+def coupled_loop(laws, parallel):
+    """The coupled step loop for Scene.laws: the serial-only twin compiles no parallel kernel,
+    the linear ones (no law with damage in any family) no Hertzian law; the same results."""
+    if is_linear(laws, FAMILY_PAIR, FAMILY_WALL, FAMILY_SLEEPER):
+        return coupled_steps_linear if parallel else coupled_steps_serial_linear
+    return coupled_steps if parallel else coupled_steps_serial
+
+
 def advance_coupled(bodies, spheres, pairs, walls, mats, params, laws, links, loads, sc, clock, step, max_steps,
                     t_end, parallel):  # fmt: skip
-    """:func:`coupled_steps` (or its serial-only twin) called from Python; ``laws`` is
-    Scene.laws (the law of each pair family)."""
-    steps = coupled_steps if parallel else coupled_steps_serial
-    return steps(bodies, spheres, pairs, walls, mats, params, laws, links, loads, sc, clock, step, max_steps, t_end,
-                 parallel)  # fmt: skip
+    """:func:`coupled_steps` (or the twin :func:`coupled_loop` picks) called from Python;
+    ``laws`` is Scene.laws (the law of each pair family)."""
+    return coupled_loop(laws, parallel)(bodies, spheres, pairs, walls, mats, params, laws, links, loads, sc, clock,
+                                        step, max_steps, t_end, parallel)  # fmt: skip

@@ -13,9 +13,9 @@ import math
 
 import numpy as np
 
-from ._jit import auto, jit, prange
-from .contact.law import stiffness
-from .contact.layer import contact_share, layer_stiffness, step_stiffness
+from ._jit import auto, jit, prange, specialised
+from .contact.law import stiffness, stiffness_linear
+from .contact.layer import contact_share, contact_share_linear, layer_stiffness, step_stiffness, step_stiffness_linear
 from .state import FAMILY_PAIR, FAMILY_WALL, L_MODEL, M_E, M_NU, N_FAMILIES, WALL_FLOOR
 
 
@@ -112,6 +112,14 @@ def body_stiffness(bodies, spheres, pairs, walls, mats, laws, e_max, nu_max):
         K[b, 0] = max(kt, kt_floor)
         K[b, 1] = max(kr, kr_floor)
     return K
+
+
+# for scenes none of whose laws has damage (dem.contact.law.is_linear, chosen in Python): the
+# same stiffnesses without the Hertzian laws' code to compile
+body_stiffness_linear = auto(
+    specialised(body_stiffness.py_func, "_linear_chain", stiffness=stiffness_linear, contact_share=contact_share_linear,
+                step_stiffness=step_stiffness_linear)
+)  # fmt: skip
 
 
 @auto

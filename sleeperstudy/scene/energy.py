@@ -20,8 +20,8 @@ from __future__ import annotations
 
 import dataclasses
 
-from ..dem.contact.pairs import pair_forces, pair_forces_serial
-from ..dem.contact.sphere_totals import sphere_forces, sphere_forces_serial
+from ..dem.contact.pairs import pair_kernels
+from ..dem.contact.sphere_totals import sphere_kernels
 from ..dem.energy import link_energy, sleeper_contact_energy
 from ..dem.state import P_DT, P_E_DAMP, P_E_LOADS, P_E_PLASTIC, P_E_SLIP, P_E_VISC, P_E_WALLS
 from . import engine
@@ -65,8 +65,8 @@ def snapshot_fresh(scene: engine.Scene, model=None) -> dict:
                             pairs=dup(scene.pairs), params=scene.params.copy())  # fmt: skip
     c.params[P_DT] = 0.0
     # the twins the step loop uses (a run that never goes parallel compiles no parallel kernel)
-    parallel = engine.use_parallel(c)
-    pairs_fn, spheres_fn = (pair_forces, sphere_forces) if parallel else (pair_forces_serial, sphere_forces_serial)
+    which = 0 if engine.use_parallel(c) else 1
+    pairs_fn, spheres_fn = pair_kernels(c.laws)[which], sphere_kernels(c.laws)[which]
     pairs_fn(c.bodies, c.spheres, c.pairs, c.mats, c.params, c.laws)
     spheres_fn(c.bodies, c.spheres, c.pairs, c.walls, c.mats, c.params, c.laws)
     return snapshot(c, model)

@@ -14,15 +14,19 @@ import numpy as np
 
 from ..dem import diagnostics, neighbours, timestep
 from ..dem._jit import AUTO_MIN_ITEMS
-from ..dem.advance import advance_ballast, advance_ballast_serial
+from ..dem.advance import advance_ballast, advance_ballast_linear, advance_ballast_serial, advance_ballast_serial_linear
+from ..dem.contact.law import is_linear
 from ..dem.integrate import place_spheres, update_omega
 from ..dem.state import (
     DT_CRITICAL,
     DT_FIXED,
     DT_LIMITING_BODY,
     DT_SAFETY,
+    FAMILY_PAIR,
+    FAMILY_WALL,
     M_E,
     M_NU,
+    N_FAMILIES,
     N_PARAMS,
     NONFINITE,
     OVERLAP,
@@ -103,7 +107,8 @@ def rebuild(scene: Scene) -> None:
 def refresh_dt(scene: Scene) -> None:
     """dt = safety sqrt(2) min sqrt(m/K) over bodies (dem.timestep), unless dt is fixed."""
     mats = scene.mats
-    K = timestep.body_stiffness(
+    linear = is_linear(scene.laws, *range(N_FAMILIES))
+    K = (timestep.body_stiffness_linear if linear else timestep.body_stiffness)(
         scene.bodies,
         scene.spheres,
         scene.pairs,
@@ -165,10 +170,17 @@ def use_parallel(scene: Scene) -> bool:
     return numba.get_num_threads() > 1 and scene.spheres.radius.size >= PARALLEL_MIN_SPHERES
 
 
+def ballast_loop(scene: Scene, parallel: bool):
+    """The ballast step loop for ``scene``: the serial-only twin compiles no parallel kernel, the
+    linear ones no Hertzian law (dem.contact.law.is_linear); every twin gives the same results."""
+    if is_linear(scene.laws, FAMILY_PAIR, FAMILY_WALL):
+        return advance_ballast_linear if parallel else advance_ballast_serial_linear
+    return advance_ballast if parallel else advance_ballast_serial
+
+
 def _advance_ballast(scene: Scene, n: int, t_end: float):
     parallel = use_parallel(scene)
-    steps = advance_ballast if parallel else advance_ballast_serial  # the latter compiles no parallel kernel
-    return steps(
+    return ballast_loop(scene, parallel)(
         scene.bodies, scene.spheres, scene.pairs, scene.walls, scene.mats, scene.params, scene.laws,
         scene.clock, scene.step, n, t_end, parallel,
     )  # fmt: skip

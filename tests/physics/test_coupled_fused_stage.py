@@ -13,7 +13,12 @@ import pytest
 from scenes import box_with_sleeper
 
 from sleeperstudy.dem.advance import move_walls_checked
-from sleeperstudy.dem.advance_sleeper import coupled_steps_serial, load_power, sleeper_internal
+from sleeperstudy.dem.advance_sleeper import (
+    coupled_steps_serial,
+    coupled_steps_serial_linear,
+    load_power,
+    sleeper_internal,
+)
 from sleeperstudy.dem.contact import law
 from sleeperstudy.dem.contact.pairs import pair_forces_serial
 from sleeperstudy.dem.contact.sleeper import sleeper_contact_forces_serial
@@ -88,3 +93,33 @@ def test_fused_coupled_step_equals_the_stages_in_sequence(name):
         np.testing.assert_array_equal(getattr(fused_model.contacts, f), getattr(model.contacts, f), err_msg=f)
     # the ledger: the same terms, the sleeper's summed before the spheres' now (round-off only)
     np.testing.assert_allclose(fused.params, scene.params, rtol=1e-12, atol=0.0)
+
+
+def test_the_linear_coupled_loop_gives_the_bits_of_the_generic_one():
+    # the twin compiled without the Hertzian laws (what a linear run steps) against the loop
+    # that holds every law, over the sleeper's landing and rebuilds
+    generic, generic_model = box_with_sleeper(LAWS["linear"])
+    linear, linear_model = copy.deepcopy(generic), copy.deepcopy(generic_model)
+    numba.set_num_threads(1)
+    try:
+        total = 0
+        while total < STEPS:
+            done = []
+            for s, m, loop in ((generic, generic_model, coupled_steps_serial),
+                               (linear, linear_model, coupled_steps_serial_linear)):  # fmt: skip
+                status, n, _, _ = loop(s.bodies, s.spheres, s.pairs, s.walls, s.mats, s.params, s.laws, m.links,
+                                       m.loads, m.contacts, s.clock, s.step, STEPS - total, 1e9, False)  # fmt: skip
+                assert status in (OK, REBUILD)
+                rebuild_coupled(s, m)
+                done.append(n)
+            assert done[0] == done[1]
+            total += done[0]
+    finally:
+        numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    assert linear_model.contacts.count[0] >= 2
+    for group in ("bodies", "spheres", "pairs", "walls"):
+        for a, b, f in zip(getattr(generic, group), getattr(linear, group), getattr(generic, group)._fields):
+            np.testing.assert_array_equal(a, b, err_msg=f"{group}.{f}")
+    for f in ("hist", "hdamage", "cforce", "ctorque", "c_force", "c_kn"):
+        np.testing.assert_array_equal(getattr(generic_model.contacts, f), getattr(linear_model.contacts, f), err_msg=f)
+    np.testing.assert_array_equal(generic.params, linear.params)

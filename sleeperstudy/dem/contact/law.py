@@ -112,6 +112,13 @@ def model_of(laws: np.ndarray, family: int) -> int:
     return int(laws[family, L_MODEL])
 
 
+def is_linear(laws: np.ndarray, *families: int) -> bool:
+    """Whether every one of ``families`` (rows of Scene.laws) has a law without damage
+    (``LINEAR`` or ``SCALED``): such a scene runs the traversals compiled without the Hertzian
+    laws' code (the ``*_linear`` kernels), with the same results."""
+    return all(model_of(laws, f) in (LINEAR, SCALED) for f in families)
+
+
 assert N_LAW == 8, "law_tuple lists every slot of a law record"
 
 

@@ -104,7 +104,13 @@ def step_stiffness(model, law, E_i, R_i, nu_i, E_j, R_j, nu_j, u_c, damage, kn_l
     the linear laws' kn (``kn_law``, from respond) in series; the Hertzian laws' tangent kn in
     series, or their shear ks where that is stiffer (the layer does not soften the shear)."""
     if not _hertzian(model):
-        return series(kn_law, k_l)
+        return step_stiffness_linear(model, law, E_i, R_i, nu_i, E_j, R_j, nu_j, u_c, damage, kn_law, k_l)
     _, kt = normal_force(model, law, E_i, R_i, nu_i, E_j, R_j, nu_j, u_c, damage)
     _, ks = stiffness(model, law, E_i, R_i, nu_i, E_j, R_j, nu_j, u_c, damage)
     return max(series(kt, k_l), ks)
+
+
+@jit
+def step_stiffness_linear(model, law, E_i, R_i, nu_i, E_j, R_j, nu_j, u_c, damage, kn_law, k_l):
+    """:func:`step_stiffness` for the laws without damage: the law's kn in series."""
+    return series(kn_law, k_l)

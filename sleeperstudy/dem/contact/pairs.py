@@ -11,7 +11,17 @@ import numpy as np
 
 from .._jit import BLOCK, dual, folded, jit, prange, specialised
 from ..state import FAMILY_PAIR, L_MODEL, M_E, M_MU, M_NU, P_DT, P_E_PLASTIC, P_E_SLIP, P_E_VISC, P_XI
-from .law import LINEAR, SCALED, _hertzian, law_tuple, released_energy, released_energy_linear, respond, respond_linear
+from .law import (
+    LINEAR,
+    SCALED,
+    _hertzian,
+    is_linear,
+    law_tuple,
+    released_energy,
+    released_energy_linear,
+    respond,
+    respond_linear,
+)
 from .pairs_batched import pair_block_batched
 
 # False in the block compiled for the laws without damage (_pair_block_linear): its damage
@@ -19,6 +29,11 @@ from .pairs_batched import pair_block_batched
 # linear law 8 ns per sphere-step when compiled in). The linear law itself runs the batched
 # twin of that block (dem.contact.pairs_batched), the scaled test double this one.
 HERTZIAN = True
+
+# False in the traversal compiled for scenes whose pair law has no damage (pair_forces_linear):
+# numba prunes the branch to the Hertzian block before typing it, so a linear run neither
+# compiles nor loads that block (its laws, layer iteration and damage code)
+HERTZIAN_CHAIN = True
 
 
 @jit
@@ -164,7 +179,7 @@ def _pair_forces(bodies, spheres, pairs, mats, params, laws):
         c = folded(q, nblocks)
         lo = c * BLOCK
         hi = min(ns, lo + BLOCK)
-        if hertzian:
+        if HERTZIAN_CHAIN and hertzian:
             w, work[c, 0], work[c, 1], work[c, 2] = _pair_block(
                 lo, hi, bodies, spheres, pairs, mats, dt, xi, model, law
             )
@@ -189,3 +204,12 @@ _pair_block_linear = jit(
                 released_energy=released_energy_linear)
 )  # fmt: skip
 pair_forces, pair_forces_serial = dual(_pair_forces)
+# for scenes whose pair law is linear or scaled (chosen in Python: dem.contact.law.is_linear)
+pair_forces_linear, pair_forces_linear_serial = dual(specialised(_pair_forces, "_linear_chain", HERTZIAN_CHAIN=False))
+
+
+def pair_kernels(laws):
+    """(parallel, serial) pair force kernels for Scene.laws (the linear chain when it may)."""
+    if is_linear(laws, FAMILY_PAIR):
+        return pair_forces_linear, pair_forces_linear_serial
+    return pair_forces, pair_forces_serial

@@ -22,12 +22,25 @@ from ..state import (
     P_XI,
     WALL_FLOOR,
 )
-from .law import LINEAR, SCALED, _hertzian, law_tuple, released_energy, released_energy_linear, respond, respond_linear
+from .law import (
+    LINEAR,
+    SCALED,
+    _hertzian,
+    is_linear,
+    law_tuple,
+    released_energy,
+    released_energy_linear,
+    respond,
+    respond_linear,
+)
 from .layer import contact_share, contact_share_linear, layer_stiffness
 
 # False in the kernels compiled for the laws without damage (the *_linear twins at the end):
 # their damage branches and the Hertzian laws' code compile away (see dem.contact.pairs)
 HERTZIAN = True
+# False in the traversals compiled for scenes whose wall law has no damage (see
+# dem.contact.pairs.HERTZIAN_CHAIN)
+HERTZIAN_CHAIN = True
 
 
 @jit
@@ -304,7 +317,7 @@ def _sphere_forces(bodies, spheres, pairs, walls, mats, params, laws):
         c = folded(q, nblocks)
         lo = c * BLOCK
         hi = min(ns, lo + BLOCK)
-        if hertzian:
+        if HERTZIAN_CHAIN and hertzian:
             w, work[c, 0], work[c, 1], work[c, 2], work[c, 3] = sphere_block(
                 lo, hi, bodies, spheres, pairs, walls, mats, dt, xi, model, law
             )
@@ -327,3 +340,13 @@ _wall_contact_linear = inlined(
 )  # fmt: skip
 sphere_block_linear = jit(specialised(sphere_block.py_func, "_linear", _wall_contact=_wall_contact_linear))
 sphere_forces, sphere_forces_serial = dual(_sphere_forces)
+sphere_forces_linear, sphere_forces_linear_serial = dual(
+    specialised(_sphere_forces, "_linear_chain", HERTZIAN_CHAIN=False)
+)
+
+
+def sphere_kernels(laws):
+    """(parallel, serial) sphere total kernels for Scene.laws (the linear chain when it may)."""
+    if is_linear(laws, FAMILY_WALL):
+        return sphere_forces_linear, sphere_forces_linear_serial
+    return sphere_forces, sphere_forces_serial
