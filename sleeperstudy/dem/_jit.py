@@ -187,6 +187,16 @@ def specialised(fn, suffix: str, **constants):
     return types.FunctionType(twin.__code__, scope, twin.__name__, fn.__defaults__, fn.__closure__)
 
 
+def loop_twins(fn, suffix: str, parallel: dict, serial: dict):
+    """Two step loops made from ``fn`` with its stage kernels rebound: (the loop that runs
+    ``parallel``'s kernels or ``serial``'s, as ``fn`` does, and the serial-only loop, whose
+    parallel names are bound to the serial kernels as well, so it names no parallel kernel at
+    all). ``serial`` maps the loop's ``<name>_serial`` globals, ``parallel`` their ``<name>``s."""
+    both = jit(specialised(fn, suffix, **parallel, **serial))
+    only = {k.removesuffix("_serial"): v for k, v in serial.items()}
+    return both, jit(specialised(fn, "_serial_only" + suffix, **only, **serial))
+
+
 def dual(fn):
     """(parallel, serial) compilations of one kernel. Small systems run the serial one:
     a parallel region per stage and step costs more than it saves below a few thousand

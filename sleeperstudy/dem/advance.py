@@ -6,7 +6,7 @@ clumps, walls). Other loops (sleeper only, coupled) reuse the same stage kernels
 
 import numpy as np
 
-from ._jit import BLOCK, dual, folded, jit, prange, specialised
+from ._jit import BLOCK, dual, folded, jit, loop_twins, prange, specialised
 from .contact.law import _hertzian
 from .contact.pairs import pair_forces, pair_forces_linear, pair_forces_linear_serial, pair_forces_serial
 from .contact.sphere_totals import sphere_block, sphere_block_linear
@@ -176,17 +176,9 @@ advance_ballast_serial = jit(
 
 # the step loops of a scene whose pair and wall laws have no damage (dem.contact.law.is_linear,
 # chosen in Python): no Hertzian block is compiled or loaded for them (docs/benchmarks.md)
-advance_ballast_linear = jit(
-    specialised(
-        advance_ballast.py_func, "_linear_chain",
-        pair_forces=pair_forces_linear, pair_forces_serial=pair_forces_linear_serial,
-        totals_and_bodies=totals_and_bodies_linear, totals_and_bodies_serial=totals_and_bodies_linear_serial,
-    )
-)  # fmt: skip
-advance_ballast_serial_linear = jit(
-    specialised(
-        advance_ballast.py_func, "_serial_only_linear_chain",
-        pair_forces=pair_forces_linear_serial, pair_forces_serial=pair_forces_linear_serial,
-        totals_and_bodies=totals_and_bodies_linear_serial, totals_and_bodies_serial=totals_and_bodies_linear_serial,
-    )
+advance_ballast_linear, advance_ballast_serial_linear = loop_twins(
+    advance_ballast.py_func, "_linear_chain",
+    parallel={"pair_forces": pair_forces_linear, "totals_and_bodies": totals_and_bodies_linear},
+    serial={"pair_forces_serial": pair_forces_linear_serial,
+            "totals_and_bodies_serial": totals_and_bodies_linear_serial},
 )  # fmt: skip

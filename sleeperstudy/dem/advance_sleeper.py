@@ -11,7 +11,7 @@ contact reactions + prescribed load), then the ballast's fused sphere totals and
 import math
 
 from . import advance
-from ._jit import dual, jit, specialised
+from ._jit import dual, jit, loop_twins, specialised
 from .advance import check_step
 from .contact.law import _hertzian, is_linear
 from .contact.pairs import pair_forces, pair_forces_linear, pair_forces_linear_serial, pair_forces_serial
@@ -302,23 +302,13 @@ coupled_steps_serial = jit(
 
 # the coupled loops of a scene none of whose laws (pairs, walls, sleeper) has damage, chosen in
 # Python: the Hertzian laws' code is never compiled or loaded for them (dem.contact.law.is_linear)
-coupled_steps_linear = jit(
-    specialised(
-        coupled_steps.py_func, "_linear_chain", pair_forces=pair_forces_linear,
-        pair_forces_serial=pair_forces_linear_serial, sleeper_contact_forces=sleeper_contact_forces_linear,
-        sleeper_contact_forces_serial=sleeper_contact_forces_linear_serial,
-        coupled_totals_and_bodies=coupled_totals_and_bodies_linear,
-        coupled_totals_and_bodies_serial=coupled_totals_and_bodies_linear_serial,
-    )
-)  # fmt: skip
-coupled_steps_serial_linear = jit(
-    specialised(
-        coupled_steps.py_func, "_serial_only_linear_chain", pair_forces=pair_forces_linear_serial,
-        pair_forces_serial=pair_forces_linear_serial, sleeper_contact_forces=sleeper_contact_forces_linear_serial,
-        sleeper_contact_forces_serial=sleeper_contact_forces_linear_serial,
-        coupled_totals_and_bodies=coupled_totals_and_bodies_linear_serial,
-        coupled_totals_and_bodies_serial=coupled_totals_and_bodies_linear_serial,
-    )
+coupled_steps_linear, coupled_steps_serial_linear = loop_twins(
+    coupled_steps.py_func, "_linear_chain",
+    parallel={"pair_forces": pair_forces_linear, "sleeper_contact_forces": sleeper_contact_forces_linear,
+              "coupled_totals_and_bodies": coupled_totals_and_bodies_linear},
+    serial={"pair_forces_serial": pair_forces_linear_serial,
+            "sleeper_contact_forces_serial": sleeper_contact_forces_linear_serial,
+            "coupled_totals_and_bodies_serial": coupled_totals_and_bodies_linear_serial},
 )  # fmt: skip
 
 
