@@ -97,7 +97,7 @@ def _synthetic_bed():
 def _stage_times(scene, model, n=400) -> dict:
     """Wall time of the sleeper's own per-step stages on a resting state (not the bed's)."""
     from sleeperstudy.dem.advance_sleeper import sleeper_internal
-    from sleeperstudy.dem.contact.sleeper import sleeper_contacts
+    from sleeperstudy.dem.contact.sleeper_twins import sleeper_contacts
     from sleeperstudy.dem.links_batched import link_constants
 
     b, sp, sc = copy.deepcopy(scene.bodies), copy.deepcopy(scene.spheres), copy.deepcopy(model.contacts)

@@ -21,10 +21,9 @@ from .contact.sleeper import (
     parallel_pays,
     reaction_rows,
     sleeper_contact_forces,
-    sleeper_contact_forces_linear,
-    sleeper_contact_forces_linear_serial,
     sleeper_contact_forces_serial,
 )
+from .contact.sleeper_twins import sleeper_contact_forces_linear, sleeper_contact_forces_linear_serial
 from .integrate import sign
 from .links import gather_range, load_signal
 from .links_batched import link_constants, link_range_batched

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..dem.contact.sleeper import sleeper_contacts
+from ..dem.contact.sleeper_twins import sleeper_contacts
 from ..dem.integrate import update_omega
 from ..dem.state import P_DT, Bodies
 from ..scene import portable

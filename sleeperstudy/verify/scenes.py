@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-from ..dem.contact.sleeper import sleeper_contacts
+from ..dem.contact.sleeper_twins import sleeper_contacts
 from ..dem.state import M_RHO, P_DT
 from ..scene import engine
 from ..scene.assemble import make_bodies, make_spheres, make_walls

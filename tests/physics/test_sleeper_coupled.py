@@ -10,7 +10,8 @@ import numba
 import numpy as np
 import pytest
 
-from sleeperstudy.dem.contact.sleeper import SERIAL_CANDIDATES, sleeper_contacts
+from sleeperstudy.dem.contact.sleeper import SERIAL_CANDIDATES
+from sleeperstudy.dem.contact.sleeper_twins import sleeper_contacts
 from sleeperstudy.scene import engine
 from sleeperstudy.scene.assemble import box_walls, make_bodies, make_spheres, make_walls
 from sleeperstudy.scene.engine import make_params, new_scene

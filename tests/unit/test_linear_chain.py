@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from sleeperstudy.dem import advance, advance_sleeper, timestep
-from sleeperstudy.dem.contact import law, pairs, sleeper, sphere_totals
+from sleeperstudy.dem.contact import law, pairs, sleeper, sleeper_twins, sphere_totals
 from sleeperstudy.dem.state import FAMILY_PAIR, FAMILY_SLEEPER, FAMILY_WALL, L_MODEL, M_E, M_NU, REBUILD
 from sleeperstudy.scene import engine
 from sleeperstudy.tools.demo import drop_scene
@@ -43,7 +43,8 @@ def test_a_hertzian_law_in_any_family_keeps_the_generic_kernels(family, model):
             advance_sleeper.coupled_steps if parallel else advance_sleeper.coupled_steps_serial
         )
     if family == "sleeper":  # the ballast's own kernels stay linear: they never meet the sleeper
-        assert sleeper.sleeper_kernels(laws) == (sleeper.sleeper_contact_forces, sleeper.sleeper_contact_forces_serial)
+        generic = (sleeper.sleeper_contact_forces, sleeper.sleeper_contact_forces_serial)
+        assert sleeper_twins.sleeper_kernels(laws) == generic
         assert engine.ballast_loop(SimpleNamespace(laws=laws), False) is advance.advance_ballast_serial_linear
         return
     assert engine.ballast_loop(SimpleNamespace(laws=laws), True) is advance.advance_ballast
@@ -58,7 +59,7 @@ def test_a_linear_scene_gets_the_linear_kernels():
     assert engine.ballast_loop(SimpleNamespace(laws=laws), True) is advance.advance_ballast_linear
     assert engine.ballast_loop(SimpleNamespace(laws=laws), False) is advance.advance_ballast_serial_linear
     assert advance_sleeper.coupled_loop(laws, False) is advance_sleeper.coupled_steps_serial_linear
-    assert sleeper.sleeper_kernels(laws)[1] is sleeper.sleeper_contact_forces_linear_serial
+    assert sleeper_twins.sleeper_kernels(laws)[1] is sleeper_twins.sleeper_contact_forces_linear_serial
     assert pairs.pair_kernels(laws)[1] is pairs.pair_forces_linear_serial
     assert sphere_totals.sphere_kernels(laws)[1] is sphere_totals.sphere_forces_linear_serial
 

@@ -11,7 +11,7 @@ import sys
 
 PROBE = """
 import numpy as np
-from sleeperstudy.dem.contact import layer, pairs, sleeper, sphere_totals
+from sleeperstudy.dem.contact import layer, pairs, sleeper, sleeper_twins, sphere_totals
 from sleeperstudy.dem import advance, advance_sleeper, integrate, timestep
 from sleeperstudy.scene import energy, engine
 from sleeperstudy.sleeper.mesh import prism_mesh
@@ -31,7 +31,7 @@ serial = [advance.advance_ballast_serial_linear, advance_sleeper.coupled_steps_s
 parallel = [advance.advance_ballast, advance_sleeper.coupled_steps, pairs.pair_forces, sphere_totals.sphere_forces,
             advance.totals_and_bodies, sleeper.sleeper_contact_forces, integrate.integrate_bodies,
             advance.advance_ballast_linear, advance_sleeper.coupled_steps_linear, pairs.pair_forces_linear,
-            advance.totals_and_bodies_linear, sleeper.sleeper_contact_forces_linear]
+            advance.totals_and_bodies_linear, sleeper_twins.sleeper_contact_forces_linear]
 hertzian = [advance.advance_ballast_serial, advance_sleeper.coupled_steps_serial, pairs._pair_block,
             sphere_totals.sphere_block, sleeper._contact_forces, layer.contact_share, layer.normal_force,
             timestep.body_stiffness.serial]

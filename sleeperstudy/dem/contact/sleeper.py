@@ -36,10 +36,9 @@ run in candidate (sphere index) order: results do not depend on facet order or t
 
 from collections import namedtuple
 
-import numba
 import numpy as np
 
-from .._jit import dual, jit, prange, specialised
+from .._jit import dual, jit, prange
 
 # external parameter record columns and contact-radius modes: named in dem.state
 from ..state import (  # noqa: E402, F401
@@ -64,14 +63,8 @@ from ..state import (  # noqa: E402, F401
     X_NU,
     X_RADIUS,
 )
-from .law import LINEAR, SCALED, is_linear, released_energy, released_energy_linear, respond, respond_linear
-from .layer import (
-    contact_share,
-    contact_share_linear,
-    layer_stiffness,
-    step_stiffness,
-    step_stiffness_linear,
-)
+from .law import LINEAR, SCALED, released_energy, respond
+from .layer import contact_share, layer_stiffness, step_stiffness
 from .sleeper_features import MAXC, MAXF, closest_features, local_minima, merge_minima  # noqa: F401  (MAXF: sleeper.model)
 
 SleeperContacts = namedtuple(
@@ -422,22 +415,6 @@ def _sleeper_contact_forces(bodies, spheres, mats, params, sc, laws, deferred):
 sleeper_contact_forces, sleeper_contact_forces_serial = dual(_sleeper_contact_forces)
 
 
-def sleeper_contacts(bodies, spheres, mats, params, laws, sc):
-    """:func:`sleeper_contact_forces` called from Python; ``laws`` is Scene.laws (the law of each pair family)."""
-    parallel, serial = sleeper_kernels(laws)
-    if numba.get_num_threads() > 1 and parallel_pays(sc):
-        return parallel(bodies, spheres, mats, params, sc, laws, False)
-    return serial(bodies, spheres, mats, params, sc, laws, False)
-
-
-def sleeper_kernels(laws):
-    """(parallel, serial) sleeper contact kernels for Scene.laws: the twins without the Hertzian
-    laws' code when the sleeper's law has no damage (the same results, less to compile)."""
-    if is_linear(laws, FAMILY_SLEEPER):
-        return sleeper_contact_forces_linear, sleeper_contact_forces_linear_serial
-    return sleeper_contact_forces, sleeper_contact_forces_serial
-
-
 @jit
 def reaction_rows(sc, first_sphere, nblocks, block):
     """Row range of the candidates in each block of ``block`` bodies: block c's spheres
@@ -599,20 +576,3 @@ def contact_kext(bodies, spheres, sc, kext, node_kext):
                 if nd >= 0:
                     kext[sc.node_body[nd], 0] += sc.c_w[ci, k, e] * kn
                     kext[sc.node_body[nd], 1] += sc.c_w[ci, k, e] * kn * R * R
-
-
-# the chain for a sleeper whose contact law has no damage (dem.contact.law.is_linear, chosen in
-# Python): the Hertzian laws, their layer iteration and stiffness are never compiled for it.
-# At the end of the module: a twin takes the module's globals as they are when it is made.
-_match_slots_linear = jit(specialised(_match_slots.py_func, "_linear", released_energy=released_energy_linear))
-_contact_forces_linear = jit(
-    specialised(_contact_forces.py_func, "_linear", respond=respond_linear, contact_share=contact_share_linear,
-                step_stiffness=step_stiffness_linear)
-)  # fmt: skip
-_candidate_block_linear = jit(
-    specialised(_candidate_block.py_func, "_linear", _match_slots=_match_slots_linear,
-                _contact_forces=_contact_forces_linear)
-)  # fmt: skip
-sleeper_contact_forces_linear, sleeper_contact_forces_linear_serial = dual(
-    specialised(_sleeper_contact_forces, "_linear_chain", _candidate_block=_candidate_block_linear)
-)
