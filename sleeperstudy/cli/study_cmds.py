@@ -205,6 +205,8 @@ def status_command(study: StudyArg = None, store: StoreOpt = Path("runs"), json:
     """Show the state of every run of a study (pending / running / interrupted / done / failed)."""
     from ..errors import NotFoundError
     from ..study.executors import plan
+    from ..study.progress_lines import duration
+    from ..study.remaining import remaining_line, remaining_run_time
     from ..study.store import RunStore
 
     spec, graph = _load(study)
@@ -219,13 +221,15 @@ def status_command(study: StudyArg = None, store: StoreOpt = Path("runs"), json:
     totals: dict[str, int] = {}
     for s in states.values():
         totals[s] = totals.get(s, 0) + 1
+    left = remaining_run_time(graph, states, runs)
     if json:
-        _emit({"study": spec.name, "store": str(store), "states": totals, "runs": rows})
+        _emit({"study": spec.name, "store": str(store), "states": totals, "runs": rows, "remaining": left})
         return
     empty = "" if runs.keys() else " (the store holds no runs yet)"
     typer.echo(f"study {spec.name} in {store}: " + ", ".join(f"{v} {k}" for k, v in sorted(totals.items())) + empty)
     for r in rows:
         typer.echo(f"  {r['state']:<11} {r['key']:<22}  {_status_tail(r)}")
+    typer.echo(remaining_line(left, duration))
 
 
 def report_command(

@@ -54,10 +54,11 @@ def test_run_rerun_status_report(app, tmp_path):
     assert second["counts"] == {"skipped": 8}
     status = _json(app, ["status", QUICK, "--store", store])
     assert status["states"] == {"done": 8}
+    assert status["remaining"]["total_s"] == 0.0 and status["remaining"]["phases"]["load"]["finished"] == 4
     report = _json(app, ["report", QUICK, "--store", store, "--out", str(tmp_path / "rep")])
     assert len(report["figures"]) == 16 and Path(report["netcdf"]).exists()
     plain = CliRunner().invoke(app, ["status", QUICK, "--store", store])
-    assert plain.exit_code == 0 and "8 done" in plain.stdout
+    assert plain.exit_code == 0 and "8 done" in plain.stdout and "left: nothing" in plain.stdout
 
 
 def test_no_study_argument_uses_the_embedded_quick_study(app, tmp_path):
