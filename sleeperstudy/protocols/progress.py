@@ -9,7 +9,9 @@ condition plans its longest time, a stage without a plan counts as 0) at the sim
 time per wall second this stage runs at, measured over the last ``RATE_WINDOW_S`` of wall
 time from the end of the stage's first chunk on: that chunk carries the compiling or the
 loading of the kernels after a start or a resume (minutes on a cold cache), and a shared
-machine's speed drifts within hours.
+machine's speed drifts within hours. A chunk that took far longer than the one before it
+(``PAUSE_FACTOR`` times and at least ``PAUSE_MIN_S``) held a pause (a stopped process, a
+suspended machine): the window starts again after it instead of averaging the pause in.
 """
 
 from __future__ import annotations
@@ -18,6 +20,8 @@ import time
 from collections import deque
 
 RATE_WINDOW_S = 300.0
+PAUSE_FACTOR = 20.0
+PAUSE_MIN_S = 30.0
 
 RECORD_KEYS = ("event", "phase", "stage", "stage_index", "stages", "sim_time", "stage_time", "stage_planned",
                "steps_per_s", "stage_eta_s", "run_eta_s", "run_fraction")  # fmt: skip
@@ -47,6 +51,10 @@ class PhaseProgress:
         """After a chunk: send a ``tick`` record."""
         now = self.clock()
         sim, step = (scene.time, int(scene.step[0])) if scene is not None else (0.0, 0)
+        if len(self._ticks) >= 2:
+            last = self._ticks[-1][0] - self._ticks[-2][0]
+            if now - self._ticks[-1][0] > max(PAUSE_MIN_S, PAUSE_FACTOR * last):
+                self._ticks.clear()  # the rate from the chunks after the pause only
         self._ticks.append((now, sim, step))
         while len(self._ticks) > 2 and now - self._ticks[1][0] >= RATE_WINDOW_S:
             self._ticks.popleft()  # the oldest point left still spans the window

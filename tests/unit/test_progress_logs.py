@@ -91,6 +91,33 @@ def test_the_rate_leaves_out_the_first_chunk_and_follows_the_machine_within_the_
     assert len(progress._ticks) <= RATE_WINDOW_S + 2  # the window holds its span, no more
 
 
+def test_a_pause_between_two_chunks_is_left_out_of_the_rate():
+    records = []
+    clock = Clock()
+    progress = PhaseProgress("load", ["cyclic"], {"cyclic": 1.0}, SimpleNamespace(update=records.append), clock)
+    ctl: dict = {}
+    progress.stage_started(0, _scene(0.0, 0), ctl)
+    step = 0
+    for _ in range(20):  # 200 steps/s in chunks of 0.5 s
+        clock.now += 0.5
+        step += 100
+        progress.tick(_scene(step * 1e-5, step), ctl)
+    assert abs(records[-1]["steps_per_s"] - 200.0) < 1e-6
+    clock.now += 600.0  # the process stopped (SIGSTOP) for ten minutes inside a chunk
+    step += 100
+    progress.tick(_scene(step * 1e-5, step), ctl)
+    assert records[-1]["steps_per_s"] == 0.0 and records[-1]["run_eta_s"] is None  # no rate yet
+    for _ in range(4):
+        clock.now += 0.5
+        step += 100
+        progress.tick(_scene(step * 1e-5, step), ctl)
+    assert abs(records[-1]["steps_per_s"] - 200.0) < 1e-6  # not 600 steps in 602 s
+    clock.now += 20.0  # one slow chunk (40 times the one before, under PAUSE_MIN_S) is no pause
+    step += 100
+    progress.tick(_scene(step * 1e-5, step), ctl)
+    assert abs(records[-1]["steps_per_s"] - 500 / 22.0) < 1e-6
+
+
 def _record(event: str, stage: str, index: int) -> dict:
     return dict(event=event, phase="bed", stage=stage, stage_index=index, stages=3, sim_time=0.25, stage_time=0.1,
                 stage_planned=1.0, steps_per_s=1234.0, stage_eta_s=20.0, run_eta_s=130.0, run_fraction=0.3)  # fmt: skip
