@@ -98,14 +98,55 @@ def shape_numbers(case: Case) -> dict[str, float]:
         for side in ("left_end_rise", "right_end_rise", "centre_over_left", "centre_over_right"):
             out[f"{side}_{tag}_last"] = shape[side]
         out[f"is_w_absolute_{tag}_last"] = float(shape["is_w_absolute"])
-    # the shape at every peak, not only the last: a W may come and go as the sleeper tilts
-    _, zs = extremes(case.data, "deflection_z", 1)
-    peaks = [w_shape(x, z, -float(rx), float(rx)) for z in zs] if rx is not None else []
+    peaks = peak_shapes(case)
     out["peaks"] = float(len(peaks))
     out["w_peaks"] = float(sum(p["is_w"] for p in peaks))
     out["w_absolute_peaks"] = float(sum(p["is_w_absolute"] for p in peaks))
     out["arch_peaks"] = float(sum(p["is_arch"] for p in peaks))
     return out
+
+
+def peak_shapes(case: Case) -> list[dict[str, float]]:
+    """The W-shape numbers at every peak, not only the last: a W may come and go as the bed
+    consolidates under the sleeper and as it tilts."""
+    rx = case.data.attrs.get("railhead_x_m")
+    if rx is None:
+        return []
+    x = station_axis(case.data, "x", "deflection_x")
+    _, zs = extremes(case.data, "deflection_z", 1)
+    return [w_shape(x, z, -float(rx), float(rx)) for z in zs]
+
+
+PEAK_COLUMNS = 12  # a run with more peaks shows its first and last PEAK_COLUMNS // 2
+
+
+def _peak_columns(n: int) -> list[int | None]:
+    """Indices of the peaks to show; ``None`` marks the gap of a long run."""
+    if n <= PEAK_COLUMNS:
+        return list(range(n))
+    half = PEAK_COLUMNS // 2
+    return list(range(half)) + [None] + list(range(n - half, n))
+
+
+def _mm(value: float) -> str:
+    return f"{1e3 * value:+.2f}" if math.isfinite(value) else "n/a"
+
+
+def _peak_shape_lines(all_cases: list[Case]) -> list[str]:
+    """End and centre rise over the railheads at each peak, one row per run and quantity."""
+    shapes = {c.label: peak_shapes(c) for c in all_cases}
+    n = max((len(v) for v in shapes.values()), default=0)
+    if n == 0:
+        return []
+    cols = _peak_columns(n)
+    rows = []
+    for label, peaks in shapes.items():
+        for key, name in (("end_rise", "ends"), ("centre_rise", "centre")):
+            cells = ["..." if k is None else (_mm(peaks[k][key]) if k < len(peaks) else "") for k in cols]
+            rows.append([label, name, *cells])
+    header = ["run", "over the railheads [mm]"] + ["..." if k is None else f"peak {k + 1}" for k in cols]
+    return ["At each peak (ends: mean of the end stations; both above zero: a W, the centre above and the "
+            "ends below: an arch):", "", *_table(header, rows), ""]  # fmt: skip
 
 
 def pressure_numbers(case: Case) -> dict[str, float]:
@@ -294,7 +335,7 @@ def _shape_section(all_cases: list[Case]) -> list[str]:
               "centre over right railhead [mm]", "right end over right railhead [mm]", "W on both sides"]  # fmt: skip
     lines += ["Each side against its own railhead at the last maximum (a tilted sleeper is a W only if all "
               "four are positive):", ""] + _table(header, rows) + [""]  # fmt: skip
-    return lines
+    return lines + _peak_shape_lines(all_cases)
 
 
 def plastic_cases(all_cases: list[Case]) -> list[Case]:

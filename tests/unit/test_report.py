@@ -151,3 +151,36 @@ def test_pressure_numbers_read_the_railhead_centre_and_floor_bins(quick_report):
     last_max = fake["floor_pressure"][fake["sample_is_max"] == 1][-1]
     assert numbers["floor_pressure_peak_max_last"] == pytest.approx(last_max.max(), rel=1e-12)
     assert numbers["floor_pressure_mean_max_last"] == pytest.approx(last_max.mean(), rel=1e-12)
+
+
+def test_the_shape_at_each_peak_is_the_w_numbers_of_that_peaks_stored_profile(quick_report):
+    """The per-peak row of the summary against sleeper.profile_shape.w_shape on the fake run's
+    own profile at each maximum (3 cycles: 3 peaks)."""
+    from study_fakes import load_results
+
+    from sleeperstudy.config.models import preset
+    from sleeperstudy.sleeper.profile_shape import w_shape
+
+    out, _ = quick_report
+    cfg = preset("small").model_copy(deep=True)
+    cfg.seed, cfg.loading.fmax, cfg.loading.cycles = 2, 30e3, 3
+    fake = load_results(cfg)
+    half = 0.5 * cfg.sleeper.length
+    rail = half - cfg.placement.railhead_offset
+    x = np.linspace(-half, half, cfg.sleeper.stations)
+    peaks = [w_shape(x, z, -rail, rail) for z in fake["deflection_z"][fake["sample_is_max"] == 1]]
+    assert len(peaks) == 3
+    md = (out / "summary.md").read_text()
+    for key, name in (("end_rise", "ends"), ("centre_rise", "centre")):
+        row = next(line for line in md.splitlines() if line.startswith(f"| bed 2, 30 kN | {name} |"))
+        cells = [c.strip() for c in row.strip("|").split("|")][2:]
+        assert cells == [f"{1e3 * p[key]:+.2f}" for p in peaks]
+
+
+def test_a_long_run_shows_its_first_and_last_peaks_with_a_gap_between():
+    from sleeperstudy.report.summary import PEAK_COLUMNS, _peak_columns
+
+    assert _peak_columns(3) == [0, 1, 2]
+    cols = _peak_columns(100)
+    half = PEAK_COLUMNS // 2
+    assert cols == [*range(half), None, *range(100 - half, 100)]
