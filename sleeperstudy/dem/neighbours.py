@@ -3,8 +3,11 @@
 A pair (i, j), i < j, of spheres of different bodies is listed when
 |x_i - x_j| < R_i + R_j + skin. The list is valid until some sphere has moved more than
 skin / 2 since the rebuild (then no unlisted pair can have come into contact).
-Building is two passes (count, then fill) so the caller can grow the capacity before
-anything is written: no contact is ever dropped.
+Building is one scan that writes each sphere's partners into a row of a fixed-width scratch
+(``ROW_WIDTH``) and counts them; the caller grows the capacity from the counts and then
+gathers the rows, each sorted, into the list. A sphere with more partners than the width (a
+scene of very mixed sizes) sends the caller to a second scan that writes into the list itself,
+so no contact is ever dropped. Both give the same list.
 """
 
 import math
@@ -62,9 +65,15 @@ def build_grid(pos, cell_size, max_cells):
     return lo, dims, counts, items, cell_size
 
 
+# partners j > i a sphere may have for the one-scan build: a dense bed of similar stones has
+# up to about 10 within the reach of the skin (docs/benchmarks.md, "Rebuilds")
+ROW_WIDTH = 16
+
+
 @jit
-def _scan_row(i, pos, radius, body, skin, lo, dims, cell_size, cell_start, items, out_j, write_at):
-    """Count (write_at < 0) or write the partners j > i of sphere i; returns the count."""
+def _scan_row(i, pos, radius, body, skin, lo, dims, cell_size, cell_start, items, out_j, write_at, limit):
+    """Write the first ``limit`` partners j > i of sphere i from ``out_j[write_at]`` on
+    (``limit`` 0: count only); returns how many there are."""
     x0, x1, x2 = pos[i, 0], pos[i, 1], pos[i, 2]
     cx = min(int((x0 - lo[0]) / cell_size), dims[0] - 1)
     cy = min(int((x1 - lo[1]) / cell_size), dims[1] - 1)
@@ -85,29 +94,56 @@ def _scan_row(i, pos, radius, body, skin, lo, dims, cell_size, cell_start, items
                     d2 = pos[j, 2] - x2
                     reach = ri + radius[j] + skin
                     if d0 * d0 + d1 * d1 + d2 * d2 < reach * reach:
-                        if write_at >= 0:
+                        if n < limit:
                             out_j[write_at + n] = j
                         n += 1
     return n
 
 
 @auto
-def count_pairs(pos, radius, body, skin, lo, dims, cell_size, cell_start, items, counts):
-    dummy = np.empty(0, np.int64)
-    for i in prange(pos.shape[0]):
-        counts[i] = _scan_row(i, pos, radius, body, skin, lo, dims, cell_size, cell_start, items, dummy, -1)
-
-
-@auto
 def fill_pairs(pos, radius, body, skin, lo, dims, cell_size, cell_start, items, start, out_j):
+    """The two-pass build's second pass: every sphere's partners (``start`` from the counts of
+    :func:`scan_pairs`) written into the list and sorted by j."""
     for i in prange(pos.shape[0]):
-        _scan_row(i, pos, radius, body, skin, lo, dims, cell_size, cell_start, items, out_j, start[i])
+        n = start[i + 1] - start[i]
+        _scan_row(i, pos, radius, body, skin, lo, dims, cell_size, cell_start, items, out_j, start[i], n)
     # sort each row by j: the list (and so every sum over it) depends only on which pairs
     # are near, not on the cell traversal order
     for i in prange(pos.shape[0]):
+        _sort_run(out_j, start[i], start[i + 1])
+
+
+@auto
+def scan_pairs(pos, radius, body, skin, lo, dims, cell_size, cell_start, items, rows, counts):
+    """One scan: sphere i's first ``ROW_WIDTH`` partners into ``rows[i*ROW_WIDTH:]``, all of
+    them counted in ``counts[i]``."""
+    for i in prange(pos.shape[0]):
+        counts[i] = _scan_row(i, pos, radius, body, skin, lo, dims, cell_size, cell_start, items, rows,
+                              i * ROW_WIDTH, ROW_WIDTH)  # fmt: skip
+
+
+@auto
+def gather_rows(start, rows, out_j):
+    """The scanned rows, each sorted by j, into the list (every count within ``ROW_WIDTH``)."""
+    for i in prange(start.shape[0] - 1):
         a = start[i]
-        b = start[i + 1]
-        out_j[a:b] = np.sort(out_j[a:b])
+        n = start[i + 1] - a
+        for k in range(n):
+            out_j[a + k] = rows[i * ROW_WIDTH + k]
+        _sort_run(out_j, a, a + n)
+
+
+@jit
+def _sort_run(v, a, b):
+    """Sort ``v[a:b]`` in place (insertion sort: the rows hold a few partners each, and a
+    library sort call costs more than sorting them)."""
+    for k in range(a + 1, b):
+        x = v[k]
+        m = k - 1
+        while m >= a and v[m] > x:
+            v[m + 1] = v[m]
+            m -= 1
+        v[m + 1] = x
 
 
 @jit
@@ -150,8 +186,15 @@ def carry_history(old, new):
     n = int(new.start[-1])
     src = np.empty(n, np.int64)
     match_pairs(old.start, old.j, new.start, new.j, src)
-    hit = src >= 0
     for name in PAIR_HISTORY:
-        rows = getattr(new, name)[:n]
-        rows[...] = 0.0
-        rows[hit] = getattr(old, name)[src[hit]]
+        target, source = getattr(new, name), getattr(old, name)
+        copy_rows(src, source.reshape(source.shape[0], -1), target.reshape(target.shape[0], -1))
+
+
+@auto
+def copy_rows(src, old, new):
+    """new[p] = old[src[p]] for the pairs the old list held, zeros for the others."""
+    for p in prange(src.shape[0]):
+        q = src[p]
+        for k in range(new.shape[1]):
+            new[p, k] = old[q, k] if q >= 0 else 0.0

@@ -86,7 +86,8 @@ def rebuild(scene: Scene) -> None:
         cell = 2.0 * float(sp.radius.max()) + skin
         lo, dims, cstart, items, cell = neighbours.build_grid(sp.pos, cell, max(64, 8 * ns))
         counts = np.zeros(ns, np.int64)
-        neighbours.count_pairs(sp.pos, sp.radius, sp.body, skin, lo, dims, cell, cstart, items, counts)
+        rows = np.empty(ns * neighbours.ROW_WIDTH, np.int32)
+        neighbours.scan_pairs(sp.pos, sp.radius, sp.body, skin, lo, dims, cell, cstart, items, rows, counts)
         start = np.zeros(ns + 1, np.int64)
         np.cumsum(counts, out=start[1:])
         old = scene.pairs
@@ -94,7 +95,10 @@ def rebuild(scene: Scene) -> None:
         cap = old.j.shape[0]
         new = empty_pairs(ns, int(total * 1.5) + 16 if total > cap else cap)
         new.start[:] = start
-        neighbours.fill_pairs(sp.pos, sp.radius, sp.body, skin, lo, dims, cell, cstart, items, start, new.j)
+        if counts.max() <= neighbours.ROW_WIDTH:
+            neighbours.gather_rows(start, rows, new.j)
+        else:  # a sphere with more partners than a row holds: scan again into the list itself
+            neighbours.fill_pairs(sp.pos, sp.radius, sp.body, skin, lo, dims, cell, cstart, items, start, new.j)
         neighbours.carry_history(old, new)
         neighbours.build_transpose(new.start, new.j, new.tstart, new.tpair)
         scene.pairs = new

@@ -64,6 +64,45 @@ def test_history_survives_a_rebuild_for_pairs_still_listed():
         np.testing.assert_array_equal(scene.pairs.fs[k], before[p])
 
 
+def test_a_sphere_with_more_partners_than_a_scan_row_holds_is_listed_in_full():
+    """One large sphere among small ones has more partners j > i than the one-scan build's row
+    (dem.neighbours.ROW_WIDTH): the rebuild scans again into the list, and the list is still
+    every pair within reach plus skin."""
+    rng = np.random.default_rng(3)
+    n_small = 3 * neighbours.ROW_WIDTH
+    direction = rng.normal(size=(n_small, 3))
+    direction /= np.linalg.norm(direction, axis=1)[:, None]
+    pos = np.vstack([[0.2, 0.2, 0.2], 0.2 + direction * rng.uniform(0.056, 0.062, n_small)[:, None]])
+    radius = np.concatenate([[0.05], np.full(n_small, 0.008)])
+    scene = spheres_scene(pos, radius, MATS, mat=np.zeros(n_small + 1, int), skin=0.004)
+    engine.rebuild(scene)
+    sp = scene.spheres
+    assert scene.pairs.start[1] > neighbours.ROW_WIDTH  # the large sphere's row overflows
+    assert listed_pairs(scene.pairs) == brute_pairs(sp.pos, sp.radius, sp.body, scene.params[6])
+    for i in range(sp.radius.size):
+        assert np.all(np.diff(scene.pairs.j[scene.pairs.start[i] : scene.pairs.start[i + 1]]) > 0)
+
+
+def test_every_history_field_is_carried_for_surviving_pairs_and_zero_for_new_ones():
+    scene, rng = random_cloud(80, seed=4)
+    fields = ("fs", "force", "point", "overlap", "damage")
+    n = scene.pairs.start[-1]
+    for name in fields:
+        arr = getattr(scene.pairs, name)
+        arr[:n] = rng.normal(size=arr[:n].shape)
+    before = {p: {f: getattr(scene.pairs, f)[k].copy() for f in fields}
+              for k, p in enumerate(sorted(listed_pairs(scene.pairs)))}  # fmt: skip
+    scene.spheres.pos[::2] += rng.normal(0, 0.006, scene.spheres.pos[::2].shape)  # some pairs go, others come
+    engine.rebuild(scene)
+    after = sorted(listed_pairs(scene.pairs))
+    kept = [p for p in after if p in before]
+    assert 0 < len(kept) < len(after) and len(kept) < len(before)
+    for k, p in enumerate(after):
+        for f in fields:
+            expected = before[p][f] if p in before else np.zeros_like(before[kept[0]][f])
+            np.testing.assert_array_equal(getattr(scene.pairs, f)[k], expected)
+
+
 def numpy_pair_forces(scene):
     """Twin of pair_forces for zero initial history (so no frame rotation)."""
     sp, b, mats, dt = scene.spheres, scene.bodies, np.asarray(MATS), scene.params[P_DT]
