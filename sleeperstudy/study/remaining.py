@@ -13,14 +13,15 @@ from __future__ import annotations
 import math
 import statistics
 
-PHASES = ("bed", "placement", "load", "lateral")
+from ..config.phases import PHASES
 
 
 def remaining_run_time(graph, states: dict[str, str], store) -> dict:
-    """Per phase: finished runs, the median of their recorded wall times [s], runs to do (pending, failed, or the
-    unfinished share of a started one) and the estimated wall time left [s] (``None`` while no
-    run of the phase has finished); ``total_s``: the sum (``None`` if a phase with runs to do has
-    no estimate), the time one worker running them in turn would take."""
+    """Per phase: finished runs, the median of their recorded wall times [s], runs to do
+    (pending, failed, or the unfinished share of a started one) and the estimated wall time
+    left [s] (``None`` while no run of the phase has a recorded time); ``total_s``: the sum
+    (``None`` if a phase with runs to do has no estimate), the time one worker running them in
+    turn would take."""
     walls: dict[str, list[float]] = {}  # per phase, the finished runs' wall times where recorded
     finished: dict[str, int] = {}
     todo: dict[str, float] = {}
