@@ -3,12 +3,13 @@ and a sleeper on a tiny box)."""
 
 import math
 
+import numba
 import numpy as np
 
-from sleeperstudy.scene import engine
+from sleeperstudy.scene import energy, engine
 from sleeperstudy.scene.assemble import box_walls, make_bodies, make_spheres, make_walls
 from sleeperstudy.sleeper.mesh import prism_mesh
-from sleeperstudy.sleeper.model import add_sleeper
+from sleeperstudy.sleeper.model import add_sleeper, run_coupled
 from sleeperstudy.verify.scenes import floor, spheres_scene  # noqa: F401
 
 GLASS = (1e8, 0.3, 0.5, 2500.0)  # soft: large stable steps keep tests fast
@@ -35,3 +36,18 @@ def box_with_sleeper(laws, r_s=0.02):
     mesh = prism_mesh(length=0.16, width=0.08, height=0.04, stations=4)
     model = add_sleeper(scene, mesh, block_y=False, offset=(0.0, 0.0, z_top + r_s + 0.006 + 0.02))
     return scene, model
+
+
+def drop_balance(scene, model, settle_steps=500, steps=6000):
+    """The energy balance of ``steps`` coupled steps after ``settle_steps`` (one thread, as
+    the serial twins the small scenes run)."""
+    numba.set_num_threads(1)
+    try:
+        run_coupled(scene, model, steps=settle_steps, chunk=500)
+        start = energy.snapshot(scene, model)
+        run_coupled(scene, model, steps=steps, chunk=500)
+    finally:
+        numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    delta = {}
+    energy.accumulate(delta, start, energy.snapshot(scene, model))
+    return energy.balance(delta)

@@ -14,13 +14,13 @@ import h5py
 import numba
 import numpy as np
 import pytest
-from scenes import box_with_sleeper
+from scenes import box_with_sleeper, drop_balance
 
 from sleeperstudy.dem._jit import set_threads
 from sleeperstudy.dem.contact import law
 from sleeperstudy.dem.state import P_E_PLASTIC
 from sleeperstudy.io.checkpoint import load_checkpoint, save_checkpoint
-from sleeperstudy.scene import energy, engine
+from sleeperstudy.scene import engine
 from sleeperstudy.sleeper.model import run_coupled
 from sleeperstudy.sleeper.persist import model_from_extra, model_to_extra
 from sleeperstudy.tools.demo import drop_scene
@@ -38,16 +38,7 @@ def _cdm_everywhere():
 
 def test_cdm_on_every_family_damages_and_closes_the_energy_balance_with_the_plastic_work():
     scene, model = box_with_sleeper(_cdm_everywhere())
-    numba.set_num_threads(1)
-    try:
-        run_coupled(scene, model, steps=500, chunk=500)
-        start = energy.snapshot(scene, model)
-        run_coupled(scene, model, steps=6000, chunk=500)
-    finally:
-        numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
-    delta = {}
-    energy.accumulate(delta, start, energy.snapshot(scene, model))
-    b = energy.balance(delta)
+    b = drop_balance(scene, model)
     assert b["plastic"] > 0.05 * b["scale"], b  # plastic flow is a real share of the budget
     assert abs(b["relative_error"]) < 0.01, b  # issue 15: every stage within 1 %
     # the per-sphere plastic work (where it is done) sums to the ledger's

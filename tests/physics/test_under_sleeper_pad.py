@@ -8,13 +8,12 @@ import math
 import numba
 import numpy as np
 import pytest
-from scenes import box_with_sleeper
+from scenes import box_with_sleeper, drop_balance
 
 from sleeperstudy.dem.contact import law
 from sleeperstudy.dem.contact.hertz import moduli
 from sleeperstudy.dem.contact.linear import linear_stiffness
 from sleeperstudy.io.checkpoint import load_checkpoint, save_checkpoint
-from sleeperstudy.scene import energy
 from sleeperstudy.sleeper.model import run_coupled
 from sleeperstudy.sleeper.persist import model_from_extra, model_to_extra
 from sleeperstudy.verify.scenes import clamped_sleeper_scene, plate, probe_sleeper
@@ -117,16 +116,7 @@ def test_sleeper_dropped_on_a_padded_bed_closes_its_energy_balance(name):
             sleeper=law.pack_law(law.CDM, flat=True, sigma_max=1e8, alpha=ALPHA, layer=2.5e8),
         )
     scene, model = box_with_sleeper(laws)
-    numba.set_num_threads(1)
-    try:
-        run_coupled(scene, model, steps=500, chunk=500)
-        start = energy.snapshot(scene, model)
-        run_coupled(scene, model, steps=6000, chunk=500)
-    finally:
-        numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
-    delta = {}
-    energy.accumulate(delta, start, energy.snapshot(scene, model))
-    b = energy.balance(delta)
+    b = drop_balance(scene, model)
     assert model.contact_count > 0
     assert abs(b["relative_error"]) < 0.01, b
 
