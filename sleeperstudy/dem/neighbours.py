@@ -70,10 +70,26 @@ def build_grid(pos, cell_size, max_cells):
 ROW_WIDTH = 16
 
 
+@auto
+def cell_ordered(items, pos, radius, body, cdat, cbody):
+    """Each sphere's centre and radius (``cdat`` row: x, y, z, r) and body in cell order, so
+    that a scan reads a cell's candidates from consecutive memory."""
+    for q in prange(items.shape[0]):
+        s = items[q]
+        cdat[q, 0] = pos[s, 0]
+        cdat[q, 1] = pos[s, 1]
+        cdat[q, 2] = pos[s, 2]
+        cdat[q, 3] = radius[s]
+        cbody[q] = body[s]
+
+
 @jit
-def _scan_row(i, pos, radius, body, skin, lo, dims, cell_size, cell_start, items, out_j, write_at, limit):
+def _scan_row(i, pos, radius, body, skin, lo, dims, cell_size, cell_start, items, cdat, cbody, out_j, write_at,
+              limit):  # fmt: skip
     """Write the first ``limit`` partners j > i of sphere i from ``out_j[write_at]`` on
-    (``limit`` 0: count only); returns how many there are."""
+    (``limit`` 0: count only); returns how many there are. The candidates come from the
+    cell-ordered copies (:func:`cell_ordered`); the three cells of a row along x are
+    consecutive in cell order, so each row of the 3 x 3 x 3 block is one run."""
     x0, x1, x2 = pos[i, 0], pos[i, 1], pos[i, 2]
     cx = min(int((x0 - lo[0]) / cell_size), dims[0] - 1)
     cy = min(int((x1 - lo[1]) / cell_size), dims[1] - 1)
@@ -83,30 +99,29 @@ def _scan_row(i, pos, radius, body, skin, lo, dims, cell_size, cell_start, items
     ri = radius[i]
     for gz in range(max(cz - 1, 0), min(cz + 2, dims[2])):
         for gy in range(max(cy - 1, 0), min(cy + 2, dims[1])):
-            for gx in range(max(cx - 1, 0), min(cx + 2, dims[0])):
-                c = (gz * dims[1] + gy) * dims[0] + gx
-                for q in range(cell_start[c], cell_start[c + 1]):
-                    j = items[q]
-                    if j <= i or body[j] == bi:
-                        continue
-                    d0 = pos[j, 0] - x0
-                    d1 = pos[j, 1] - x1
-                    d2 = pos[j, 2] - x2
-                    reach = ri + radius[j] + skin
-                    if d0 * d0 + d1 * d1 + d2 * d2 < reach * reach:
-                        if n < limit:
-                            out_j[write_at + n] = j
-                        n += 1
+            row = (gz * dims[1] + gy) * dims[0]
+            for q in range(cell_start[row + max(cx - 1, 0)], cell_start[row + min(cx + 2, dims[0])]):
+                j = items[q]
+                if j <= i or cbody[q] == bi:
+                    continue
+                d0 = cdat[q, 0] - x0
+                d1 = cdat[q, 1] - x1
+                d2 = cdat[q, 2] - x2
+                reach = ri + cdat[q, 3] + skin
+                if d0 * d0 + d1 * d1 + d2 * d2 < reach * reach:
+                    if n < limit:
+                        out_j[write_at + n] = j
+                    n += 1
     return n
 
 
 @auto
-def fill_pairs(pos, radius, body, skin, lo, dims, cell_size, cell_start, items, start, out_j):
+def fill_pairs(pos, radius, body, skin, lo, dims, cell_size, cell_start, items, cdat, cbody, start, out_j):
     """The two-pass build's second pass: every sphere's partners (``start`` from the counts of
     :func:`scan_pairs`) written into the list and sorted by j."""
     for i in prange(pos.shape[0]):
         n = start[i + 1] - start[i]
-        _scan_row(i, pos, radius, body, skin, lo, dims, cell_size, cell_start, items, out_j, start[i], n)
+        _scan_row(i, pos, radius, body, skin, lo, dims, cell_size, cell_start, items, cdat, cbody, out_j, start[i], n)
     # sort each row by j: the list (and so every sum over it) depends only on which pairs
     # are near, not on the cell traversal order
     for i in prange(pos.shape[0]):
@@ -114,11 +129,11 @@ def fill_pairs(pos, radius, body, skin, lo, dims, cell_size, cell_start, items, 
 
 
 @auto
-def scan_pairs(pos, radius, body, skin, lo, dims, cell_size, cell_start, items, rows, counts):
+def scan_pairs(pos, radius, body, skin, lo, dims, cell_size, cell_start, items, cdat, cbody, rows, counts):
     """One scan: sphere i's first ``ROW_WIDTH`` partners into ``rows[i*ROW_WIDTH:]``, all of
     them counted in ``counts[i]``."""
     for i in prange(pos.shape[0]):
-        counts[i] = _scan_row(i, pos, radius, body, skin, lo, dims, cell_size, cell_start, items, rows,
+        counts[i] = _scan_row(i, pos, radius, body, skin, lo, dims, cell_size, cell_start, items, cdat, cbody, rows,
                               i * ROW_WIDTH, ROW_WIDTH)  # fmt: skip
 
 

@@ -85,9 +85,13 @@ def rebuild(scene: Scene) -> None:
     if ns > 0:
         cell = 2.0 * float(sp.radius.max()) + skin
         lo, dims, cstart, items, cell = neighbours.build_grid(sp.pos, cell, max(64, 8 * ns))
+        cdat = np.empty((ns, 4))
+        cbody = np.empty(ns, sp.body.dtype)
+        neighbours.cell_ordered(items, sp.pos, sp.radius, sp.body, cdat, cbody)
+        grid = (lo, dims, cell, cstart, items, cdat, cbody)
         counts = np.zeros(ns, np.int64)
         rows = np.empty(ns * neighbours.ROW_WIDTH, np.int32)
-        neighbours.scan_pairs(sp.pos, sp.radius, sp.body, skin, lo, dims, cell, cstart, items, rows, counts)
+        neighbours.scan_pairs(sp.pos, sp.radius, sp.body, skin, *grid, rows, counts)
         start = np.zeros(ns + 1, np.int64)
         np.cumsum(counts, out=start[1:])
         old = scene.pairs
@@ -98,7 +102,7 @@ def rebuild(scene: Scene) -> None:
         if counts.max() <= neighbours.ROW_WIDTH:
             neighbours.gather_rows(start, rows, new.j)
         else:  # a sphere with more partners than a row holds: scan again into the list itself
-            neighbours.fill_pairs(sp.pos, sp.radius, sp.body, skin, lo, dims, cell, cstart, items, start, new.j)
+            neighbours.fill_pairs(sp.pos, sp.radius, sp.body, skin, *grid, start, new.j)
         neighbours.carry_history(old, new)
         neighbours.build_transpose(new.start, new.j, new.tstart, new.tpair)
         scene.pairs = new
