@@ -12,15 +12,13 @@ double (the linear law with kn and ks times a factor, dem.contact.scaled).
 import math
 
 import h5py
-import numba
 import numpy as np
 import pytest
-from scenes import box_with_sleeper, spheres_scene
+from scenes import box_with_sleeper, drop_balance, spheres_scene
 
 from sleeperstudy.dem.contact import law
 from sleeperstudy.io.checkpoint import load_checkpoint, save_checkpoint
-from sleeperstudy.scene import energy, engine
-from sleeperstudy.sleeper.model import run_coupled
+from sleeperstudy.scene import engine
 
 R = 0.01
 E = 1e8
@@ -56,16 +54,7 @@ def test_scaled_law_with_factor_4_halves_the_contact_duration_of_a_head_on_colli
 
 def _run(laws, steps):
     scene, model = box_with_sleeper(laws)
-    numba.set_num_threads(1)
-    try:
-        run_coupled(scene, model, steps=500, chunk=500)  # contacts evaluated before the balance starts
-        start = energy.snapshot(scene, model)
-        run_coupled(scene, model, steps=steps, chunk=500)
-    finally:
-        numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
-    delta = {}
-    energy.accumulate(delta, start, energy.snapshot(scene, model))
-    return scene, model, energy.balance(delta)
+    return scene, model, drop_balance(scene, model, steps=steps)  # 500 steps first: contacts evaluated
 
 
 def _arrays(scene, model):
